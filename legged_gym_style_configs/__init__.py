@@ -1,0 +1,1 @@
+"""Legged-gym-style configs: plain nested classes, one file per robot or task family, no logic."""

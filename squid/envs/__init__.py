@@ -1,0 +1,19 @@
+"""Tasks: every env class and config pair is registered here, one line per task."""
+
+from legged_gym_style_configs.go2.go2_config import Go2FlatCfg, Go2FlatCfgPPO
+from squid.utils.task_registry import task_registry
+
+
+def _lazy_env(module: str, cls: str):
+    """Return a factory that imports the env class on first use (keeps `import squid.envs` light)."""
+
+    def make(*args, **kwargs):
+        import importlib
+
+        return getattr(importlib.import_module(module), cls)(*args, **kwargs)
+
+    make.__name__ = cls
+    return make
+
+
+task_registry.register("go2_flat", _lazy_env("squid.envs.base.legged_robot", "LeggedRobot"), Go2FlatCfg, Go2FlatCfgPPO)

@@ -1,0 +1,305 @@
+"""``LeggedRobot``: a legged-gym-style velocity-tracking task on Newton that speaks rsl-rl's VecEnv contract.
+
+The env owns task logic only: actions -> PD targets, observations, rewards, terminations, command resampling
+and per-env resets. Scene building, solver and graph stepping live in ``NewtonScene``; rewards are the
+``_reward_<name>`` methods of ``LeggedRewards``, switched on by non-zero scales. Nothing in ``step`` copies to
+the host: resets are masked tensor writes, so the whole step can run on the GPU without synchronising.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import torch
+import warp as wp
+from tensordict import TensorDict
+
+from rsl_rl.env import VecEnv
+
+from squid.envs.base.newton_scene import NewtonScene
+from squid.envs.base.observations import ObsGroup, ObsTerm
+from squid.envs.base.rewards import LeggedRewards
+from squid.utils.math import quat_rotate_inverse, wrap_to_pi, yaw_from_quat
+
+
+class LeggedRobot(LeggedRewards, VecEnv):
+    """Velocity-tracking legged robot in ``num_envs`` Newton worlds (one robot per world)."""
+
+    def __init__(self, cfg, device: str | None = None, scene_geometry=None):
+        self.cfg = cfg
+        self.device = torch.device(device or cfg.sim.device)
+        self.num_envs = int(cfg.env.num_envs)
+        self.num_actions = int(cfg.env.num_actions)
+        self.step_dt = float(cfg.sim.dt) * int(cfg.control.decimation)
+        self.max_episode_length_s = float(cfg.env.episode_length_s)
+        self.max_episode_length = int(np.ceil(self.max_episode_length_s / self.step_dt))
+        self.common_step_counter = 0
+        self.overflow_check_interval = int(cfg.sim.overflow_check_interval)
+        self.seed = int(cfg.seed)
+        torch.manual_seed(self.seed)
+        self._rng = np.random.default_rng(self.seed)
+
+        wp.config.quiet = True
+        wp.init()
+        self.wp_device = "cpu" if self.device.type == "cpu" else f"cuda:{self.device.index or 0}"
+        if self.device.type == "cuda":
+            # torch runs on Warp's stream, so kernels, graph replays and tensor ops are ordered without syncs
+            torch.cuda.set_stream(wp.stream_to_torch(wp.get_stream(self.wp_device)))
+        self.scene = NewtonScene(cfg, self.num_envs, self.wp_device, add_static_geometry=scene_geometry)
+        self._bind_views()
+        self._init_buffers()
+        self._randomize_physics()
+        self.obs_groups = self._make_observation_groups()
+        self._prepare_rewards()
+        self.reset_idx(torch.ones(self.num_envs, dtype=torch.bool, device=self.device))
+        self.scene.step()  # compile and capture once; physics then runs from the reset state
+        self.reset_idx(torch.ones(self.num_envs, dtype=torch.bool, device=self.device))
+        self._refresh_state()
+        self.obs_buf = self.compute_observations()
+
+    # ------------------------------------------------------------------------------------------ set-up
+    def _bind_views(self) -> None:
+        """Make zero-copy torch views of the Newton state and PD buffers (they stay valid across steps)."""
+        s, n = self.scene, self.num_envs
+        self.joint_q = wp.to_torch(s.state_0.joint_q).view(n, s.coords_per_world)
+        self.joint_qd = wp.to_torch(s.state_0.joint_qd).view(n, s.dofs_per_world)
+        self.dof_target = wp.to_torch(s.target)
+        self.torques = wp.to_torch(s.torque)
+        self.abs_torque_dt = wp.to_torch(s.abs_torque_dt)
+        self.contact_forces = wp.to_torch(s.sensor.total_force).view(n, s.shapes_per_world, 3)
+        self.overflow = wp.to_torch(s.observables.overflow)
+
+    def _init_buffers(self) -> None:
+        """Allocate every task buffer once, so ``step`` only updates them in place."""
+        n, d, dev = self.num_envs, self.device, self.device
+        s = self.scene
+        self.default_dof_pos = torch.tensor(s.default_dof_pos, device=dev)
+        self.dof_lower = torch.tensor(s.dof_lower, device=dev)
+        self.dof_upper = torch.tensor(s.dof_upper, device=dev)
+        mid, half = 0.5 * (self.dof_lower + self.dof_upper), 0.5 * (self.dof_upper - self.dof_lower)
+        self.soft_dof_lower = mid - half * self.cfg.rewards.soft_dof_pos_limit
+        self.soft_dof_upper = mid + half * self.cfg.rewards.soft_dof_pos_limit
+        self.env_origins = torch.zeros(n, 3, device=dev)
+        self.base_init_pos = torch.tensor(self.cfg.init_state.pos, device=dev, dtype=torch.float)
+        self.base_init_rot = torch.tensor(self.cfg.init_state.rot, device=dev, dtype=torch.float)
+        self.actions = torch.zeros(n, self.num_actions, device=d)
+        self.last_actions = torch.zeros_like(self.actions)
+        self.last_dof_vel = torch.zeros(n, s.num_dof, device=d)
+        self.commands = torch.zeros(n, 3, device=d)  # lin_vel_x [m/s], lin_vel_y [m/s], yaw rate [rad/s]
+        self.heading_target = torch.zeros(n, device=d)
+        self.feet_air_time = torch.zeros(n, len(s.foot_shape_rows), device=d)
+        self.last_foot_contact = torch.zeros(n, len(s.foot_shape_rows), dtype=torch.bool, device=d)
+        self.episode_length_buf = torch.zeros(n, dtype=torch.long, device=d)
+        self.energy_buf = torch.zeros(n, device=d)  # [J] sum_t sum_j |tau| dt of the current episode
+        self.reset_buf = torch.zeros(n, dtype=torch.bool, device=d)
+        self.time_out_buf = torch.zeros(n, dtype=torch.bool, device=d)
+        self.rew_buf = torch.zeros(n, device=d)
+        self.foot_rows = torch.tensor(s.foot_shape_rows, device=d, dtype=torch.long)
+        self.penalised_shapes = torch.tensor(s.shape_is_penalised & ~s.shape_is_foot, device=d)
+        self.terminal_shapes = torch.tensor(s.shape_is_terminal, device=d)
+        self.gravity_dir = torch.tensor([0.0, 0.0, -1.0], device=d).repeat(n, 1)
+        self.obs_scales = self.cfg.normalization.obs_scales
+        self.command_scale = torch.tensor(
+            [self.obs_scales.lin_vel, self.obs_scales.lin_vel, self.obs_scales.ang_vel], device=d
+        )
+        self.push_interval = int(np.ceil(self.cfg.domain_rand.push_interval_s / self.step_dt))
+        self.resample_interval = int(np.ceil(self.cfg.commands.resampling_time / self.step_dt))
+        self.termination_reasons = {"contact": torch.zeros_like(self.reset_buf), "orientation": torch.zeros_like(self.reset_buf)}
+
+    def _randomize_physics(self) -> None:
+        """Draw per-env friction and added base mass once (legged_gym's start-up randomisation)."""
+        s, n, dr = self.scene, self.num_envs, self.cfg.domain_rand
+        friction = np.full(n, float(np.mean(dr.friction_range)), dtype=np.float32)
+        if dr.randomize_friction:
+            friction = self._rng.uniform(*dr.friction_range, size=n).astype(np.float32)
+        mu = s.model.shape_material_mu.numpy()
+        mu[: n * s.shapes_per_world] = np.repeat(friction, s.shapes_per_world)
+        s.model.shape_material_mu.assign(mu)
+        added = np.zeros(n, dtype=np.float32)
+        if dr.randomize_base_mass:
+            added = self._rng.uniform(*dr.added_mass_range, size=n).astype(np.float32)
+        mass = s.model.body_mass.numpy()
+        base_rows = np.arange(n) * s.bodies_per_world
+        mass[base_rows] += added
+        s.model.body_mass.assign(mass)
+        inv = s.model.body_inv_mass.numpy()
+        inv[base_rows] = 1.0 / mass[base_rows]
+        s.model.body_inv_mass.assign(inv)
+        import newton
+
+        s.solver.notify_model_changed(newton.ModelFlags.SHAPE_PROPERTIES | newton.ModelFlags.BODY_INERTIAL_PROPERTIES)
+        self.friction_coeffs = torch.tensor(friction, device=self.device).unsqueeze(-1)
+        self.added_mass = torch.tensor(added, device=self.device).unsqueeze(-1)
+
+    def _make_observation_groups(self) -> dict[str, ObsGroup]:
+        """Return the named groups: ``policy`` (noisy proprioception) and ``critic`` (clean + privileged)."""
+        sc, ns = self.obs_scales, self.cfg.noise.noise_scales
+        proprio = [
+            ObsTerm("base_lin_vel", lambda: self.base_lin_vel, sc.lin_vel, ns.lin_vel),
+            ObsTerm("base_ang_vel", lambda: self.base_ang_vel, sc.ang_vel, ns.ang_vel),
+            ObsTerm("projected_gravity", lambda: self.projected_gravity, 1.0, ns.gravity),
+            ObsTerm("commands", lambda: self.commands * self.command_scale),
+            ObsTerm("dof_pos", lambda: self.dof_pos - self.default_dof_pos, sc.dof_pos, ns.dof_pos),
+            ObsTerm("dof_vel", lambda: self.dof_vel, sc.dof_vel, ns.dof_vel),
+            ObsTerm("actions", lambda: self.actions),
+        ]
+        privileged = [
+            ObsTerm("friction", lambda: self.friction_coeffs),
+            ObsTerm("added_mass", lambda: self.added_mass),
+            ObsTerm("foot_contact", lambda: self.foot_contact.float()),
+            ObsTerm("base_height", lambda: self.base_height.unsqueeze(-1)),
+        ]
+        clip, noise = self.cfg.normalization.clip_observations, self.cfg.noise
+        clean = [ObsTerm(t.name, t.fn, t.scale) for t in proprio]
+        return {
+            "policy": ObsGroup(proprio, clip, noise.add_noise, noise.noise_level),
+            "critic": ObsGroup(clean + privileged, clip, False),
+        }
+
+    # ------------------------------------------------------------------------------------------ VecEnv
+    def get_observations(self) -> TensorDict:
+        """Return the current observation groups (rsl-rl calls this once before the first step)."""
+        return self.obs_buf
+
+    def step(self, actions: torch.Tensor):
+        """Apply actions for one policy step, then return (obs, rewards, dones, extras) with auto-reset."""
+        clip = self.cfg.normalization.clip_actions
+        self.actions.copy_(torch.clamp(actions.to(self.device), -clip, clip))
+        self.dof_target.copy_(self.default_dof_pos + self.cfg.control.action_scale * self.actions)
+        self.scene.step()
+        self.overflow_seen |= self.overflow.any()
+        if self.common_step_counter % self.overflow_check_interval == 0:
+            self.check_overflow()
+        self.common_step_counter += 1
+        self.episode_length_buf += 1
+        self._refresh_state()
+        self.energy_buf += self.abs_torque_dt.sum(dim=-1)
+        self._post_physics()
+        self.check_termination()
+        self.compute_reward()
+        extras = self._episode_extras(self.reset_buf)
+        self.reset_idx(self.reset_buf)
+        self._refresh_state()
+        self.obs_buf = self.compute_observations()
+        self.last_actions.copy_(self.actions)
+        self.last_dof_vel.copy_(self.dof_vel)
+        extras["time_outs"] = self.time_out_buf.clone()
+        return self.obs_buf, self.rew_buf.clone(), self.reset_buf.clone(), extras
+
+    def check_overflow(self) -> None:
+        """Raise if any world overflowed its contact or constraint buffers (dropped contacts sink robots)."""
+        if bool(self.overflow_seen):  # one host read every overflow_check_interval steps, not every step
+            raise RuntimeError(
+                f"MuJoCo-Warp contact/constraint buffers overflowed (sim.nconmax={self.cfg.sim.nconmax}, "
+                f"sim.njmax={self.cfg.sim.njmax}): raise them, dropped contacts let robots fall through geometry"
+            )
+
+    # ------------------------------------------------------------------------------------------ state
+    def _refresh_state(self) -> None:
+        """Derive base-frame quantities, joint state and contacts from the Newton state views."""
+        q, qd = self.joint_q, self.joint_qd
+        self.base_pos = q[:, 0:3]
+        self.base_quat = q[:, 3:7]
+        self.base_lin_vel = quat_rotate_inverse(self.base_quat, qd[:, 0:3])
+        self.base_ang_vel = quat_rotate_inverse(self.base_quat, qd[:, 3:6])
+        self.projected_gravity = quat_rotate_inverse(self.base_quat, self.gravity_dir)
+        self.dof_pos = q[:, 7:]
+        self.dof_vel = qd[:, 6:]
+        self.base_height = self.base_pos[:, 2] - self.env_origins[:, 2]
+        force = torch.linalg.vector_norm(self.contact_forces, dim=-1)
+        self.shape_in_contact = force > self.cfg.rewards.contact_force_threshold
+        self.foot_contact = self.shape_in_contact[:, self.foot_rows]
+
+    def _post_physics(self) -> None:
+        """Update air time, resample commands and push robots on their schedules."""
+        contact_filt = self.foot_contact | self.last_foot_contact
+        self.first_contact = (self.feet_air_time > 0.0) & contact_filt
+        self.feet_air_time += self.step_dt
+        self.feet_air_time_at_contact = self.feet_air_time * self.first_contact
+        self.feet_air_time *= ~contact_filt
+        self.last_foot_contact = self.foot_contact.clone()
+        resample = (self.episode_length_buf % self.resample_interval) == 0
+        self._resample_commands(resample)
+        if self.cfg.commands.heading_command:
+            heading = yaw_from_quat(self.base_quat)
+            err = wrap_to_pi(self.heading_target - heading)
+            self.commands[:, 2] = torch.clamp(self.cfg.commands.heading_gain * err, -1.0, 1.0)
+        if self.cfg.domain_rand.push_robots and self.common_step_counter % self.push_interval == 0:
+            v = self.cfg.domain_rand.max_push_vel_xy
+            self.joint_qd[:, 0:2] = (2.0 * torch.rand(self.num_envs, 2, device=self.device) - 1.0) * v
+
+    def check_termination(self) -> None:
+        """Set ``reset_buf``: a contact on a terminal body, a flip past 90 degrees tilt, or the time limit."""
+        contact = (self.shape_in_contact & self.terminal_shapes).any(dim=-1)
+        flipped = self.projected_gravity[:, 2] > 0.0
+        self.termination_reasons["contact"] = contact
+        self.termination_reasons["orientation"] = flipped
+        self.time_out_buf = self.episode_length_buf >= self.max_episode_length
+        self.reset_buf = contact | flipped | self.time_out_buf
+
+    def _resample_commands(self, mask: torch.Tensor) -> None:
+        """Draw new velocity commands for the masked envs; small planar commands become zero."""
+        r, n = self.cfg.commands.ranges, self.num_envs
+        new = torch.empty(n, 3, device=self.device)
+        for k, (lo, hi) in enumerate([r.lin_vel_x, r.lin_vel_y, r.ang_vel_yaw]):
+            new[:, k].uniform_(lo, hi)
+        small = torch.linalg.vector_norm(new[:, :2], dim=-1) < self.cfg.commands.small_command_threshold
+        new[:, :2] *= (~small).unsqueeze(-1)
+        self.commands = torch.where(mask.unsqueeze(-1), new, self.commands)
+        heading = torch.empty(n, device=self.device).uniform_(*r.heading)
+        self.heading_target = torch.where(mask, heading, self.heading_target)
+
+    def reset_idx(self, mask: torch.Tensor) -> None:
+        """Reset the masked envs to a perturbed default pose at their origins; others stay untouched."""
+        n, dev, init = self.num_envs, self.device, self.cfg.init_state
+        m = mask.unsqueeze(-1)
+        q = torch.empty_like(self.joint_q)
+        q[:, 0:3] = self.env_origins + self.base_init_pos
+        q[:, 3:7] = self._spawn_rotation()
+        noise = (2.0 * torch.rand(n, self.scene.num_dof, device=dev) - 1.0) * init.joint_pos_noise
+        q[:, 7:] = torch.clamp(self.default_dof_pos + noise, self.dof_lower, self.dof_upper)
+        qd = torch.zeros_like(self.joint_qd)
+        qd[:, 0:6] = (2.0 * torch.rand(n, 6, device=dev) - 1.0) * init.root_vel_noise
+        self.joint_q.copy_(torch.where(m, q, self.joint_q))
+        self.joint_qd.copy_(torch.where(m, qd, self.joint_qd))
+        self.scene.reset_worlds(wp.from_torch(mask.contiguous(), dtype=wp.bool))
+        keep = (~mask).float().unsqueeze(-1)
+        self.actions *= keep
+        self.last_actions *= keep
+        self.last_dof_vel *= keep
+        self.feet_air_time *= keep
+        self.last_foot_contact &= ~m
+        self.episode_length_buf *= ~mask
+        self.energy_buf *= ~mask
+        for name in self.episode_sums:
+            self.episode_sums[name] *= ~mask
+        self._resample_commands(mask)
+
+    def _spawn_rotation(self) -> torch.Tensor:
+        """Return spawn quaternions (N, 4, xyzw); subclasses align them with their course."""
+        return self.base_init_rot.expand(self.num_envs, 4)
+
+    def compute_observations(self) -> TensorDict:
+        """Return a TensorDict of every observation group."""
+        return TensorDict(
+            {name: group.compute() for name, group in self.obs_groups.items()},
+            batch_size=[self.num_envs],
+            device=self.device,
+        )
+
+    def _episode_extras(self, done: torch.Tensor) -> dict:
+        """Return per-episode means over each env's last finished episode (rolling, host-sync free)."""
+        extras = {"episode": {}}
+        for name, total in self.episode_sums.items():
+            self.last_episode[name] = torch.where(done, total / self.max_episode_length_s, self.last_episode[name])
+        for reason, flag in self.termination_reasons.items():
+            key = f"termination_{reason}"
+            self.last_episode[key] = torch.where(done, flag.float(), self.last_episode[key])
+        self.last_episode["energy_per_s"] = torch.where(
+            done, self.energy_buf / torch.clamp(self.episode_length_buf * self.step_dt, min=self.step_dt),
+            self.last_episode["energy_per_s"],
+        )
+        self.finished_once |= done
+        count = torch.clamp(self.finished_once.sum(), min=1)
+        for name, value in self.last_episode.items():
+            extras["episode"][name] = (value * self.finished_once).sum() / count
+        return extras

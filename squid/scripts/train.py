@@ -1,0 +1,12 @@
+"""Train a task's expert with rsl-rl PPO: ``python squid/scripts/train.py --task=go2_flat``."""
+
+import os
+import sys
+
+sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)))))
+
+from squid.utils.helpers import get_args  # noqa: E402
+from squid.utils.training import train  # noqa: E402
+
+if __name__ == "__main__":
+    print(f"[train] run folder: {train(get_args('Train a SQUID task with PPO.'))}")

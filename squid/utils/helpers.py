@@ -1,0 +1,110 @@
+"""Command-line arguments, run folders, saved configs and checkpoint lookup shared by the scripts."""
+
+from __future__ import annotations
+
+import argparse
+import glob
+import json
+import os
+import re
+from datetime import datetime
+
+from squid import logs_dir
+from squid.utils.config import apply_overrides, class_to_dict
+
+
+def get_args(description: str, extra: list[tuple] | None = None, argv: list[str] | None = None) -> argparse.Namespace:
+    """Parse legged_gym's flags plus ``key.path=value`` config overrides (``env.num_envs=16``, ``train.runner...``)."""
+    p = argparse.ArgumentParser(description=description)
+    p.add_argument("--task", default="go2_flat", help="registered task name")
+    p.add_argument("--num_envs", type=int, default=None, help="number of parallel envs (worlds)")
+    p.add_argument("--seed", type=int, default=None)
+    p.add_argument("--max_iterations", type=int, default=None)
+    p.add_argument("--resume", action="store_true", help="resume from --load_run/--checkpoint")
+    p.add_argument("--load_run", default=None, help="run folder name under the experiment (default: latest)")
+    p.add_argument("--checkpoint", type=int, default=None, help="iteration of model_<it>.pt (default: latest)")
+    p.add_argument("--experiment_name", default=None)
+    p.add_argument("--run_name", default=None)
+    p.add_argument("--headless", action="store_true", help="accepted for legged_gym compatibility (always headless)")
+    p.add_argument("--device", default=None, help="'cpu' or 'cuda:0' (env, sim and learner)")
+    for args, kwargs in extra or []:
+        p.add_argument(*args, **kwargs)
+    p.add_argument("overrides", nargs="*", help="config overrides: env.<path>=value or train.<path>=value")
+    return p.parse_args(argv)
+
+
+def apply_args(env_cfg, train_cfg, args: argparse.Namespace) -> None:
+    """Write CLI flags and ``env.``/``train.`` overrides into the config instances (before anything is built)."""
+    if args.num_envs is not None:
+        env_cfg.env.num_envs = args.num_envs
+    if args.seed is not None:
+        env_cfg.seed = train_cfg.seed = args.seed
+    if args.device is not None:
+        env_cfg.sim.device = args.device
+    r = train_cfg.runner
+    for name in ("max_iterations", "experiment_name", "run_name", "load_run", "checkpoint"):
+        if getattr(args, name) is not None:
+            setattr(r, name, getattr(args, name))
+    if args.resume:
+        r.resume = True
+    env_over = [o[len("env."):] for o in args.overrides if o.startswith("env.")]
+    train_over = [o[len("train."):] for o in args.overrides if o.startswith("train.")]
+    bad = [o for o in args.overrides if not o.startswith(("env.", "train."))]
+    if bad:
+        raise ValueError(f"overrides must start with 'env.' or 'train.': {bad}")
+    apply_overrides(env_cfg, env_over, "env")
+    apply_overrides(train_cfg, train_over, "train")
+
+
+def new_run_dir(experiment: str, run_name: str = "") -> str:
+    """Return a fresh ``<logs>/<experiment>/<date>_<run_name>`` path (created)."""
+    stamp = datetime.now().strftime("%Y-%m-%d_%H-%M-%S")
+    path = os.path.join(logs_dir(), experiment, stamp + (f"_{run_name}" if run_name else ""))
+    os.makedirs(path, exist_ok=True)
+    return path
+
+
+def find_run(experiment: str, load_run=-1) -> str:
+    """Return the run folder ``load_run`` (a name, a path, or -1 for the latest) of an experiment."""
+    if load_run not in (-1, None, "-1") and os.path.isdir(str(load_run)):
+        return os.path.abspath(str(load_run))
+    root = os.path.join(logs_dir(), experiment)
+    runs = sorted(d for d in os.listdir(root) if os.path.isdir(os.path.join(root, d))) if os.path.isdir(root) else []
+    if not runs:
+        raise FileNotFoundError(f"no runs of experiment '{experiment}' under {root}")
+    if load_run in (-1, None, "-1"):
+        return os.path.join(root, runs[-1])
+    if str(load_run) not in runs:
+        raise FileNotFoundError(f"run '{load_run}' not found under {root}; runs: {', '.join(runs)}")
+    return os.path.join(root, str(load_run))
+
+
+def find_checkpoint(run_dir: str, checkpoint=-1) -> str:
+    """Return ``model_<checkpoint>.pt`` of a run (-1 = highest iteration), naming what exists when missing."""
+    found = {int(m.group(1)): f for f in glob.glob(os.path.join(run_dir, "model_*.pt"))
+             if (m := re.fullmatch(r"model_(\d+)\.pt", os.path.basename(f)))}
+    if not found:
+        raise FileNotFoundError(f"no model_<it>.pt checkpoints in {run_dir}")
+    if checkpoint in (-1, None):
+        return found[max(found)]
+    if int(checkpoint) not in found:
+        raise FileNotFoundError(f"model_{checkpoint}.pt not in {run_dir}; iterations: {sorted(found)}")
+    return found[int(checkpoint)]
+
+
+def save_run_config(run_dir: str, task: str, env_cfg, train_cfg) -> str:
+    """Write the fully resolved task, env and train configs to ``<run>/config.json`` (rebuilds the env later)."""
+    path = os.path.join(run_dir, "config.json")
+    with open(path + ".tmp", "w") as f:
+        json.dump({"task": task, "env_cfg": class_to_dict(env_cfg), "train_cfg": class_to_dict(train_cfg)}, f, indent=2)
+    os.replace(path + ".tmp", path)
+    return path
+
+
+def load_run_config(run_dir: str) -> dict:
+    """Read ``<run>/config.json`` written by ``save_run_config``."""
+    path = os.path.join(run_dir, "config.json")
+    if not os.path.isfile(path):
+        raise FileNotFoundError(f"{path} is missing: not a run folder written by squid/scripts/train.py")
+    with open(path) as f:
+        return json.load(f)
