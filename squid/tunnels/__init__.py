@@ -1,0 +1,26 @@
+"""Procedural tunnel generator (pure geometry: numpy, trimesh, scipy; no simulator import).
+
+The four tunnel classes of the paper, difficulty-parameterised cross-sections (Tables I, II),
+courses of rising difficulty, legged_gym-style grids, passability, USD export and mesh import.
+Coordinates are metres, z up; a course runs along +x from its entry at the local origin.
+"""
+
+from .course import Course, CourseOptions, Labels, make_course
+from .difficulty import BANDS, DIFFICULTY_MAX, TABLE_II
+from .grid import TunnelGrid, make_grid
+from .pieces import ConvexPiece
+from .profiles import (
+    TUNNEL_CLASSES,
+    CircleProfile,
+    GapProfile,
+    HalfCircleProfile,
+    Profile,
+    TriangleProfile,
+    make_profile,
+)
+
+__all__ = [
+    "BANDS", "DIFFICULTY_MAX", "TABLE_II", "TUNNEL_CLASSES",
+    "CircleProfile", "ConvexPiece", "Course", "CourseOptions", "GapProfile", "HalfCircleProfile", "Labels",
+    "Profile", "TriangleProfile", "TunnelGrid", "make_course", "make_grid", "make_profile",
+]

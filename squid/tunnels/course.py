@@ -1,0 +1,255 @@
+"""Courses: chains of tunnel blocks of rising difficulty joined by short transition passages.
+
+Layout along the course, z up, units metres, the entry mouth at the local origin with its floor
+at z = 0 and the course heading +x:
+
+    entry passage | lead-in | block 1 | passage | block 2 | ... | block n | lead-out | exit passage
+
+A block is a straight, possibly sloped (pitch) segment of one cross-section. A passage blends the
+cross-sections of its two neighbours ray by ray (both are star-shaped about their centers), turns
+the heading (yaw curvature) and changes the slope, so the pathway is closed and has no step.
+The entry and exit passages are flat and level; the lead-in and lead-out ramp the slope.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+import trimesh
+
+from . import difficulty as dif
+from .centerline import Centerline, integrate_centerline
+from .mesh import build_mesh, ring_vertices
+from .pieces import WALL_THICKNESS, ConvexPiece, build_pieces
+from .profiles import TUNNEL_CLASSES, Profile, check_tunnel_class
+
+
+@dataclass
+class CourseOptions:
+    """Lengths (m), segment counts, slope and turn limits (deg) and wall thickness (m) of a course."""
+
+    block_length: float = 1.0  # the paper's real testbed uses 1 m segments
+    passage_length: float = 0.4
+    passage_segments: int = 2
+    entry_length: float = 0.5
+    lead_length: float = 0.4
+    slope_max_deg: float = 8.0  # |pitch| of a block
+    turn_max_deg: float = 15.0  # |yaw change| in one passage
+    wall_thickness: float = WALL_THICKNESS
+    base_angles: int = 12  # extra ring rays so blends between unlike sections stay smooth
+
+
+@dataclass
+class Labels:
+    """Per centerline point: tunnel class index (0..3; the paper's c is index + 1), difficulty, block."""
+
+    class_index: np.ndarray
+    difficulty: np.ndarray
+    block_index: np.ndarray  # -1 on passages
+
+
+@dataclass
+class Course:
+    """One generated course: inner mesh, convex pieces, centerline, labels and block parameters."""
+
+    tunnel_class: str
+    seed: int
+    band: str | None
+    difficulty: float | None
+    params: list[dict]
+    mesh: trimesh.Trimesh
+    pieces: list[ConvexPiece]
+    centerline: Centerline
+    labels: Labels
+    floor_height: np.ndarray
+    ceiling_height: np.ndarray
+    rings: np.ndarray = field(repr=False)
+    profiles: list[Profile] = field(repr=False)
+
+    @property
+    def class_index(self) -> int:
+        """Return the tunnel class index in TUNNEL_CLASSES."""
+        return TUNNEL_CLASSES.index(self.tunnel_class)
+
+    @property
+    def length(self) -> float:
+        """Return the course length along the centerline (m)."""
+        return float(self.centerline.s[-1])
+
+    @property
+    def entry(self) -> np.ndarray:
+        """Return the entry point (3,) on the floor datum (m); the env origin."""
+        return self.centerline.points[0].copy()
+
+    @property
+    def exit(self) -> np.ndarray:
+        """Return the exit point (3,) on the floor datum (m)."""
+        return self.centerline.points[-1].copy()
+
+    def metadata(self) -> dict:
+        """Return the course's description (class, seed, blocks, lengths, counts) as a dict."""
+        return {
+            "tunnel_class": self.tunnel_class,
+            "class_index": self.class_index,
+            "seed": self.seed,
+            "band": self.band,
+            "difficulty": self.difficulty,
+            "length_m": self.length,
+            "entry": self.entry.tolist(),
+            "exit": self.exit.tolist(),
+            "blocks": self.params,
+            "triangles": int(len(self.mesh.faces)),
+            "pieces": len(self.pieces),
+            "boxes": int(sum(p.is_box for p in self.pieces)),
+        }
+
+    def to_json(self, centerline: bool = False) -> str:
+        """Return the metadata as JSON, with the centerline and heights if ``centerline``."""
+        data = self.metadata()
+        if centerline:
+            data["centerline"] = self.centerline.to_dict()
+            data["floor_height"] = self.floor_height.tolist()
+            data["ceiling_height"] = self.ceiling_height.tolist()
+            data["labels"] = {k: getattr(self.labels, k).tolist() for k in ("class_index", "difficulty", "block_index")}
+        return json.dumps(data)
+
+
+def block_difficulties(difficulty: float, num_blocks: int, rng: np.random.Generator) -> np.ndarray:
+    """Draw rising block difficulties: block k uniformly in [d k / n, d (k + 1) / n]."""
+    k = np.arange(num_blocks)
+    return difficulty * (k + rng.uniform(0.0, 1.0, size=num_blocks)) / num_blocks
+
+
+def make_course(
+    tunnel_class: str,
+    difficulty: float | None = None,
+    band: str | None = None,
+    seed: int = 0,
+    num_blocks: int = 6,
+    options: CourseOptions | None = None,
+) -> Course:
+    """Generate a course of ``num_blocks`` blocks from (class, difficulty or band, seed).
+
+    ``difficulty`` (Table I scale, 0..difficulty.DIFFICULTY_MAX[class]) is the hardest block's
+    upper bound for training; ``band`` ("low", "medium", "high") draws every block from Table II
+    for evaluation. With neither, the course spans the class's whole training range.
+    """
+    check_tunnel_class(tunnel_class)
+    opt = options or CourseOptions()
+    if difficulty is not None and band is not None:
+        raise ValueError(f"give difficulty={difficulty!r} or band={band!r}, not both")
+    if not isinstance(num_blocks, (int, np.integer)) or not 1 <= num_blocks <= 64:
+        raise ValueError(f"num_blocks={num_blocks!r} is outside the allowed range [1, 64]")
+    if not isinstance(seed, (int, np.integer)) or seed < 0:
+        raise ValueError(f"seed={seed!r} must be an integer >= 0")
+    rng = np.random.default_rng([int(seed), TUNNEL_CLASSES.index(tunnel_class)])
+    if band is not None:
+        profiles = dif.sample_band_profiles(tunnel_class, band, num_blocks, rng)
+    else:
+        top = dif.DIFFICULTY_MAX[tunnel_class] if difficulty is None else dif.check_difficulty(tunnel_class, difficulty)
+        profiles = [dif.profile_from_difficulty(tunnel_class, d, rng) for d in block_difficulties(top, num_blocks, rng)]
+    pitches = np.deg2rad(rng.uniform(-opt.slope_max_deg, opt.slope_max_deg, size=num_blocks))
+    turns = np.deg2rad(rng.uniform(-opt.turn_max_deg, opt.turn_max_deg, size=max(num_blocks - 1, 0)))
+    return _assemble(tunnel_class, profiles, pitches, turns, opt, seed, band, difficulty)
+
+
+def _sections(profiles, pitches, turns, opt):
+    """Return the course sections as (kind, length, segments, pitch0, pitch1, turn, k0, k1)."""
+    n = len(profiles)
+    out = [("entry", opt.entry_length, 1, 0.0, 0.0, 0.0, 0, 0),
+           ("lead_in", opt.lead_length, opt.passage_segments, 0.0, pitches[0], 0.0, 0, 0)]
+    for k in range(n):
+        out.append(("block", opt.block_length, 1, pitches[k], pitches[k], 0.0, k, k))
+        if k + 1 < n:
+            out.append(("passage", opt.passage_length, opt.passage_segments, pitches[k], pitches[k + 1], turns[k], k, k + 1))
+    out.append(("lead_out", opt.lead_length, opt.passage_segments, pitches[-1], 0.0, 0.0, n - 1, n - 1))
+    out.append(("exit", opt.entry_length, 1, 0.0, 0.0, 0.0, n - 1, n - 1))
+    return out
+
+
+def ring_angles(profiles: list[Profile], base: int) -> np.ndarray:
+    """Return the sorted ring ray angles (rad): straight down/up, every corner, then a base fan."""
+    corners = np.concatenate([[-math.pi / 2, math.pi / 2]] + [p.corner_angles() for p in profiles])
+    corners = np.mod(corners + math.pi, 2 * math.pi) - math.pi
+    kept: list[float] = []
+    for a in corners:  # exact corners first, so no corner of any block is cut off
+        if all(abs(_wrap(a - b)) > 1e-4 for b in kept):
+            kept.append(float(a))
+    for a in np.linspace(-math.pi, math.pi, base, endpoint=False):
+        if all(abs(_wrap(a - b)) > math.radians(3.0) for b in kept):
+            kept.append(float(a))
+    return np.sort(np.array(kept))
+
+
+def _wrap(a):
+    return (a + math.pi) % (2 * math.pi) - math.pi
+
+
+def _assemble(tunnel_class, profiles, pitches, turns, opt, seed, band, difficulty) -> Course:
+    angles = ring_angles(profiles, opt.base_angles)
+    directions = np.stack([np.cos(angles), np.sin(angles)], axis=1)
+    centers = np.array([p.center() for p in profiles])  # (n, 2)
+    radii = np.array([p.radial(angles) for p in profiles])  # (n, K)
+    block_d = np.array([dif.difficulty_of(p) for p in profiles])
+    sections = _sections(profiles, pitches, turns, opt)
+    # Rings: the first ring of every section is the last ring of the one before.
+    s_list, blend, k0s, k1s, kinds, sec_ids = [0.0], [0.0], [0], [0], [], [0]
+    s0 = 0.0
+    for sid, (kind, length, segs, _, _, _, k0, k1) in enumerate(sections):
+        for f in np.linspace(0.0, 1.0, segs + 1)[1:]:
+            s_list.append(s0 + f * length)
+            blend.append(f)
+            k0s.append(k0)
+            k1s.append(k1)
+            sec_ids.append(sid)
+        kinds.append(kind)
+        s0 += length
+    s = np.array(s_list)
+    blend, k0s, k1s, sec_ids = np.array(blend), np.array(k0s), np.array(k1s), np.array(sec_ids)
+    starts = np.cumsum([0.0] + [sec[1] for sec in sections])
+    pitch_fn, yaw_fn = _angle_functions(sections, starts)
+    centerline = integrate_centerline(s, pitch_fn, yaw_fn)
+    w = blend[:, None]
+    uv_center = (1 - w) * centers[k0s] + w * centers[k1s]
+    uv_radius = (1 - w) * radii[k0s] + w * radii[k1s]
+    uv = uv_center[:, None, :] + uv_radius[..., None] * directions[None]
+    rings = ring_vertices(centerline.points, centerline.lateral, centerline.up, uv)
+    i_down, i_up = int(np.argmin(np.abs(angles + math.pi / 2))), int(np.argmin(np.abs(angles - math.pi / 2)))
+    is_block = np.array([kinds[i] == "block" for i in sec_ids])
+    labels = Labels(
+        class_index=np.full(len(s), TUNNEL_CLASSES.index(tunnel_class), dtype=np.int64),
+        difficulty=(1 - blend) * block_d[k0s] + blend * block_d[k1s],
+        block_index=np.where(is_block, k0s, -1),
+    )
+    params = []
+    for k, p in enumerate(profiles):
+        sec = next(i for i, sc in enumerate(sections) if sc[0] == "block" and sc[6] == k)
+        params.append({"block": k, "tunnel_class": tunnel_class, **p.params(), "difficulty": float(block_d[k]),
+                       "band": dif.band_of(tunnel_class, block_d[k]), "slope_deg": float(np.degrees(pitches[k])),
+                       "turn_after_deg": float(np.degrees(turns[k])) if k < len(turns) else 0.0,
+                       "s_start": float(starts[sec]), "s_end": float(starts[sec + 1])})
+    return Course(
+        tunnel_class=tunnel_class, seed=int(seed), band=band,
+        difficulty=None if difficulty is None else float(difficulty), params=params,
+        mesh=build_mesh(rings), pieces=build_pieces(rings, opt.wall_thickness), centerline=centerline,
+        labels=labels, floor_height=rings[:, i_down, 2].copy(), ceiling_height=rings[:, i_up, 2].copy(),
+        rings=rings, profiles=list(profiles),
+    )
+
+
+def _angle_functions(sections, starts):
+    """Return pitch(s) and yaw(s) (rad): pitch linear within sections, yaw turning in passages."""
+    knots_s = np.asarray(starts)
+    pitch_knots = [sections[0][3]] + [sec[4] for sec in sections]
+    yaw_knots = np.concatenate([[0.0], np.cumsum([sec[5] for sec in sections])])
+
+    def pitch_fn(s):
+        return np.interp(s, knots_s, pitch_knots)
+
+    def yaw_fn(s):
+        return np.interp(s, knots_s, yaw_knots)
+
+    return pitch_fn, yaw_fn

@@ -1,0 +1,158 @@
+"""Difficulty scale (Table I) and evaluation bands (Table II), with seeded sampling.
+
+Table I gives the slope of each parameter in the difficulty d but neither the offsets
+(l_0, r_0, g_0, phi_0) nor the range of d. We pin d = 0 to the easiest edge of Table II's low band
+and stop each class at the d where its main parameter reaches the hardest edge of the high band,
+so training difficulty spans low..high exactly with Table I's slopes (see docs/TUNNELS.md).
+One deviation: the gap's shelf angle uses 10 deg per unit d instead of 5, because with 5 deg the
+angle would only reach 7.5 deg when the width reaches Table II's 0.40 m (high band asks 10-15 deg).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .profiles import (
+    CircleProfile,
+    GapProfile,
+    HalfCircleProfile,
+    Profile,
+    TriangleProfile,
+    check_range,
+    check_tunnel_class,
+)
+
+BANDS = ("low", "medium", "high")
+
+EDGE_0 = 0.48  # l_0 (m): top of the triangle low band
+EDGE_SLOPE = 0.10  # m per unit d (Table I)
+CIRCLE_RADIUS_0 = 0.24  # r_0 (m): top of the circle low band
+CIRCLE_RADIUS_SLOPE = 0.05  # m per unit d (Table I)
+HALF_CIRCLE_RADIUS_0 = 0.42  # r_0 (m): top of the half-circle low band
+HALF_CIRCLE_RADIUS_SLOPE = 0.07  # m per unit d (Table I)
+GAP_WIDTH_0 = 0.10  # g_0 (m): bottom of the gap low band
+GAP_WIDTH_SLOPE = 0.20  # m per unit d (Table I)
+SHELF_ANGLE_0 = 0.0  # phi_0 (deg): bottom of the gap low band
+SHELF_ANGLE_SLOPE = 10.0  # deg per unit d (Table I says 5; see module docstring)
+
+# Largest training difficulty per class: where the main parameter meets the high band's hard edge.
+DIFFICULTY_MAX = {
+    "triangle": round((EDGE_0 - 0.30) / EDGE_SLOPE, 6),  # 1.8
+    "circle": round((CIRCLE_RADIUS_0 - 0.12) / CIRCLE_RADIUS_SLOPE, 6),  # 2.4
+    "half_circle": round((HALF_CIRCLE_RADIUS_0 - 0.25) / HALF_CIRCLE_RADIUS_SLOPE, 6),  # 2.428571
+    "gap": round((0.40 - GAP_WIDTH_0) / GAP_WIDTH_SLOPE, 6),  # 1.5
+}
+
+# Table II: per class and band, the range of each parameter (metres, degrees).
+TABLE_II = {
+    "triangle": {
+        "low": {"edge": (0.42, 0.48), "rotation_deg": (0.0, 90.0)},
+        "medium": {"edge": (0.35, 0.42), "rotation_deg": (0.0, 180.0)},
+        "high": {"edge": (0.30, 0.35), "rotation_deg": (0.0, 360.0)},
+    },
+    "circle": {
+        "low": {"radius": (0.22, 0.24)},
+        "medium": {"radius": (0.16, 0.22)},
+        "high": {"radius": (0.12, 0.18)},
+    },
+    "half_circle": {
+        "low": {"radius": (0.40, 0.42)},
+        "medium": {"radius": (0.35, 0.40)},
+        "high": {"radius": (0.25, 0.32)},
+    },
+    "gap": {
+        "low": {"gap_width": (0.10, 0.20), "shelf_angle_deg": (0.0, 5.0)},
+        "medium": {"gap_width": (0.20, 0.35), "shelf_angle_deg": (5.0, 10.0)},
+        "high": {"gap_width": (0.35, 0.40), "shelf_angle_deg": (10.0, 15.0)},
+    },
+}
+
+# The parameter that sets a block's difficulty label (sorting band samples, inverting Table I).
+MAIN_PARAMETER = {"triangle": "edge", "circle": "radius", "half_circle": "radius", "gap": "gap_width"}
+
+
+def check_band(band: str) -> str:
+    """Return ``band`` if it is a Table II band, else raise ValueError listing them."""
+    if band not in BANDS:
+        raise ValueError(f"band={band!r} is unknown; allowed: {', '.join(BANDS)}")
+    return band
+
+
+def check_difficulty(tunnel_class: str, difficulty: float) -> float:
+    """Return ``difficulty`` as float, or raise ValueError naming it and the class's range."""
+    d_max = DIFFICULTY_MAX[check_tunnel_class(tunnel_class)]
+    return check_range(f"difficulty (tunnel_class={tunnel_class!r})", difficulty, 0.0, d_max)
+
+
+def rotation_limit_deg(edge: float) -> float:
+    """Return the upper bound (deg) of the triangle's rotation for the band ``edge`` falls in."""
+    if edge >= 0.42:
+        return 90.0
+    if edge >= 0.35:
+        return 180.0
+    return 360.0
+
+
+def profile_from_difficulty(tunnel_class: str, difficulty: float, rng: np.random.Generator) -> Profile:
+    """Map a difficulty to a cross-section by Table I; draw rotation or flip from ``rng``."""
+    d = check_difficulty(tunnel_class, difficulty)
+    if tunnel_class == "triangle":
+        edge = EDGE_0 - EDGE_SLOPE * d
+        return TriangleProfile(edge=edge, rotation_deg=float(rng.uniform(0.0, rotation_limit_deg(edge))))
+    if tunnel_class == "circle":
+        return CircleProfile(radius=CIRCLE_RADIUS_0 - CIRCLE_RADIUS_SLOPE * d)
+    if tunnel_class == "half_circle":
+        return HalfCircleProfile(radius=HALF_CIRCLE_RADIUS_0 - HALF_CIRCLE_RADIUS_SLOPE * d, z_normal=_flip(rng))
+    return GapProfile(gap_width=GAP_WIDTH_0 + GAP_WIDTH_SLOPE * d, shelf_angle_deg=SHELF_ANGLE_0 + SHELF_ANGLE_SLOPE * d)
+
+
+def difficulty_of(profile: Profile) -> float:
+    """Return the Table I difficulty of a cross-section, from its main parameter."""
+    p = profile.params()
+    if profile.tunnel_class == "triangle":
+        d = (EDGE_0 - p["edge"]) / EDGE_SLOPE
+    elif profile.tunnel_class == "circle":
+        d = (CIRCLE_RADIUS_0 - p["radius"]) / CIRCLE_RADIUS_SLOPE
+    elif profile.tunnel_class == "half_circle":
+        d = (HALF_CIRCLE_RADIUS_0 - p["radius"]) / HALF_CIRCLE_RADIUS_SLOPE
+    else:
+        d = (p["gap_width"] - GAP_WIDTH_0) / GAP_WIDTH_SLOPE
+    return float(min(max(d, 0.0), DIFFICULTY_MAX[profile.tunnel_class]))
+
+
+def sample_band_profiles(tunnel_class: str, band: str, count: int, rng: np.random.Generator) -> list[Profile]:
+    """Draw ``count`` cross-sections uniformly inside Table II's band, ordered by rising difficulty."""
+    ranges = TABLE_II[check_tunnel_class(tunnel_class)][check_band(band)]
+    values = {name: rng.uniform(lo, hi, size=count) for name, (lo, hi) in ranges.items()}
+    # Sort every banded parameter towards "harder" so the chain's difficulty rises block by block.
+    for name in ranges:
+        if name == "rotation_deg":
+            continue
+        harder_is_smaller = name in ("edge", "radius")
+        values[name] = np.sort(values[name])[::-1] if harder_is_smaller else np.sort(values[name])
+    profiles = []
+    for k in range(count):
+        params = {name: float(values[name][k]) for name in ranges}
+        if tunnel_class == "half_circle":
+            params["z_normal"] = _flip(rng)
+        profiles.append({"triangle": TriangleProfile, "circle": CircleProfile,
+                         "half_circle": HalfCircleProfile, "gap": GapProfile}[tunnel_class](**params))
+    return profiles
+
+
+def band_of(tunnel_class: str, difficulty: float) -> str:
+    """Return the Table II band whose main-parameter range holds the Table I value at ``difficulty``."""
+    profile = profile_from_difficulty(tunnel_class, difficulty, np.random.default_rng(0))
+    value = profile.params()[MAIN_PARAMETER[tunnel_class]]
+    for band in reversed(BANDS):  # the hardest band that holds it, where bands overlap
+        lo, hi = TABLE_II[tunnel_class][band][MAIN_PARAMETER[tunnel_class]]
+        if lo - 1e-9 <= value <= hi + 1e-9:
+            return band
+    return "low" if math.isclose(difficulty, 0.0) else "high"
+
+
+def _flip(rng: np.random.Generator) -> int:
+    # Z-normal flips are random per block (Table I: normal in {-1, +1}).
+    return int(rng.choice([-1, 1]))

@@ -1,0 +1,123 @@
+"""A legged_gym-style terrain grid of courses: rows are difficulty levels, columns variants.
+
+Row i (along +x) holds difficulty level i; column j (along +y) holds a variant, cycling over
+the requested tunnel classes when several are mixed. Each course's env origin is its entry,
+with the entry floor at z = 0. Units are metres.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import trimesh
+
+from . import difficulty as dif
+from .course import Course, CourseOptions, make_course
+from .pieces import ConvexPiece
+from .profiles import TUNNEL_CLASSES, check_tunnel_class
+
+
+@dataclass
+class TunnelGrid:
+    """Courses (rows x cols), their origins (rows, cols, 3) m, class indices and difficulty levels."""
+
+    courses: list[list[Course]]
+    origins: np.ndarray
+    class_index: np.ndarray  # (rows, cols) index into TUNNEL_CLASSES
+    difficulty_level: np.ndarray  # (rows, cols) row index: 0 is easiest
+    difficulty: np.ndarray  # (rows, cols) the row's Table I difficulty, NaN for band rows
+    bands: tuple[str, ...] | None
+
+    @property
+    def num_rows(self) -> int:
+        """Return the number of difficulty levels."""
+        return self.origins.shape[0]
+
+    @property
+    def num_cols(self) -> int:
+        """Return the number of variants per level."""
+        return self.origins.shape[1]
+
+    def placed(self):
+        """Yield (row, col, course, origin) for every course."""
+        for i in range(self.num_rows):
+            for j in range(self.num_cols):
+                yield i, j, self.courses[i][j], self.origins[i, j]
+
+    @property
+    def mesh(self) -> trimesh.Trimesh:
+        """Return all inner surfaces merged into one mesh in grid coordinates."""
+        meshes = []
+        for _, _, course, origin in self.placed():
+            m = course.mesh.copy()
+            m.apply_translation(origin - course.entry)
+            meshes.append(m)
+        return trimesh.util.concatenate(meshes)
+
+    @property
+    def pieces(self) -> list[ConvexPiece]:
+        """Return all convex pieces in grid coordinates."""
+        return [p.translated(origin - course.entry) for _, _, course, origin in self.placed() for p in course.pieces]
+
+
+def make_grid(
+    tunnel_classes: str | tuple[str, ...] = TUNNEL_CLASSES,
+    num_rows: int = 5,
+    num_cols: int = 4,
+    num_blocks: int = 6,
+    seed: int = 0,
+    bands: tuple[str, ...] | None = None,
+    spacing: float = 1.0,
+    options: CourseOptions | None = None,
+) -> TunnelGrid:
+    """Generate a grid of courses: row i at difficulty d_max i / (rows - 1), or at ``bands[i]``.
+
+    Columns cycle over ``tunnel_classes``; ``spacing`` (m) is the free space between courses.
+    """
+    classes = (tunnel_classes,) if isinstance(tunnel_classes, str) else tuple(tunnel_classes)
+    if not classes:
+        raise ValueError("tunnel_classes is empty; allowed: " + ", ".join(TUNNEL_CLASSES))
+    for c in classes:
+        check_tunnel_class(c)
+    if bands is not None:
+        bands = tuple(dif.check_band(b) for b in bands)
+        num_rows = len(bands)
+    for name, value in (("num_rows", num_rows), ("num_cols", num_cols)):
+        if not isinstance(value, (int, np.integer)) or not 1 <= value <= 1000:
+            raise ValueError(f"{name}={value!r} is outside the allowed range [1, 1000]")
+    courses, class_index, difficulty = [], np.zeros((num_rows, num_cols), int), np.full((num_rows, num_cols), np.nan)
+    for i in range(num_rows):
+        row = []
+        for j in range(num_cols):
+            cls = classes[j % len(classes)]
+            course_seed = int(np.random.SeedSequence([seed, i, j]).generate_state(1)[0])
+            if bands is None:
+                d = dif.DIFFICULTY_MAX[cls] * (i / (num_rows - 1) if num_rows > 1 else 1.0)
+                row.append(make_course(cls, difficulty=d, seed=course_seed, num_blocks=num_blocks, options=options))
+                difficulty[i, j] = d
+            else:
+                row.append(make_course(cls, band=bands[i], seed=course_seed, num_blocks=num_blocks, options=options))
+            class_index[i, j] = TUNNEL_CLASSES.index(cls)
+        courses.append(row)
+    origins = _layout(courses, spacing)
+    level = np.repeat(np.arange(num_rows)[:, None], num_cols, axis=1)
+    return TunnelGrid(courses, origins, class_index, level, difficulty, bands)
+
+
+def _layout(courses, spacing) -> np.ndarray:
+    """Place entries so that no two courses' wall bounds overlap (x by row, y by column)."""
+    lo = np.array([[_bounds(c)[0] for c in row] for row in courses])  # (rows, cols, 3) relative to entry
+    hi = np.array([[_bounds(c)[1] for c in row] for row in courses])
+    row_pitch = float((hi[..., 0] - lo[..., 0]).max()) + spacing
+    col_pitch = float((hi[..., 1].max() - lo[..., 1].min())) + spacing
+    rows, cols = lo.shape[:2]
+    origins = np.zeros((rows, cols, 3))
+    origins[..., 0] = (np.arange(rows) * row_pitch)[:, None] - lo[..., 0].min()
+    origins[..., 1] = (np.arange(cols) * col_pitch)[None, :] - lo[..., 1].min()
+    return origins
+
+
+def _bounds(course: Course):
+    v = np.concatenate([p.vertices for p in course.pieces]) - course.entry
+    return v.min(axis=0), v.max(axis=0)

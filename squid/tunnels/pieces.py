@@ -1,0 +1,121 @@
+"""Convex wall panels behind the inner surface, for simulators that convexify every shape.
+
+One panel per quad of the swept surface: the hull of the quad and its copy pushed ``thickness``
+metres out of the pathway. A convexified tube would fill its own hole; these panels keep the
+tunnel hollow. Where a run of quads is a flat rectangle the panel is an oriented box (cheapest in
+physics), given as center, quaternion (x, y, z, w) and half extents, all in metres.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+WALL_THICKNESS = 0.05  # m: thicker than a foot's penetration per step, thin enough to stay cheap
+
+
+@dataclass
+class ConvexPiece:
+    """A convex wall panel: hull vertices (V, 3) m, and its oriented box where it is one."""
+
+    vertices: np.ndarray
+    center: np.ndarray | None = None
+    quat_xyzw: np.ndarray | None = None
+    half_extents: np.ndarray | None = None
+
+    @property
+    def is_box(self) -> bool:
+        """Return whether the panel is an oriented box."""
+        return self.half_extents is not None
+
+    def translated(self, offset: np.ndarray) -> "ConvexPiece":
+        """Return a copy moved by ``offset`` (3,) m."""
+        offset = np.asarray(offset, dtype=float)
+        center = None if self.center is None else self.center + offset
+        return ConvexPiece(self.vertices + offset, center, self.quat_xyzw, self.half_extents)
+
+    def to_trimesh(self):
+        """Return the panel as a convex trimesh."""
+        import trimesh
+
+        return trimesh.convex.convex_hull(self.vertices)
+
+
+def _box_piece(a, b, a2, outward, thickness) -> ConvexPiece:
+    """Return the box behind the rectangle with corners a, b (one ring) and a2 (next ring)."""
+    e1, e2 = b - a, a2 - a
+    n1, n2 = np.linalg.norm(e1), np.linalg.norm(e2)
+    axes = np.stack([e1 / n1, e2 / n2, outward], axis=1)
+    if np.linalg.det(axes) < 0:
+        axes[:, 0] *= -1.0  # keep a right-handed frame; the box is symmetric in e1
+    center = a + 0.5 * e1 + 0.5 * e2 + 0.5 * thickness * outward
+    inner = np.stack([a, b, a2 + e1, a2])
+    vertices = np.concatenate([inner, inner + thickness * outward])
+    quat = Rotation.from_matrix(axes).as_quat()  # scalar last: (x, y, z, w)
+    return ConvexPiece(vertices, center, quat, np.array([0.5 * n1, 0.5 * n2, 0.5 * thickness]))
+
+
+def _quad_geometry(rings):
+    """Return quad corners a, b, a2, b2 (M-1, K, 3) and unit outward normals (M-1, K, 3)."""
+    a, a2 = rings[:-1], rings[1:]
+    b, b2 = np.roll(a, -1, axis=1), np.roll(a2, -1, axis=1)
+    inward = np.cross(b2 - a, b - a2)
+    outward = -inward / np.maximum(np.linalg.norm(inward, axis=-1, keepdims=True), 1e-15)
+    return a, b, a2, b2, outward
+
+
+def build_pieces(rings: np.ndarray, thickness: float = WALL_THICKNESS, tol: float = 1e-7) -> list[ConvexPiece]:
+    """Build convex wall panels (m) behind the tube through rings (M, K, 3).
+
+    Collinear neighbours of a flat rectangular run (same plane, same sweep vector) merge into
+    one box, so straight blocks cost a handful of boxes instead of one per polygon edge.
+    """
+    a, b, a2, b2, outward = _quad_geometry(rings)
+    sweep = a2 - a
+    rect = (np.linalg.norm((b2 - a2) - (b - a), axis=-1) < tol) & (
+        np.abs(np.einsum("...k,...k", b - a, sweep)) < tol * np.maximum(np.linalg.norm(b - a, axis=-1), 1e-9)
+    )
+    pieces: list[ConvexPiece] = []
+    m1, k = rings.shape[0] - 1, rings.shape[1]
+    for j in range(m1):
+        i = 0
+        # Start runs at a vertex where the plane changes, so a run never wraps round the ring.
+        start = _run_start(outward[j], rect[j])
+        order = [(start + q) % k for q in range(k)]
+        q = 0
+        while q < k:
+            i = order[q]
+            if not rect[j, i]:
+                quad = np.stack([a[j, i], b[j, i], b2[j, i], a2[j, i]])
+                pieces.append(ConvexPiece(np.concatenate([quad, quad + thickness * outward[j, i]])))
+                q += 1
+                continue
+            last = q
+            while last + 1 < k and _same_run(j, order[last], order[last + 1], rect, outward, sweep, tol):
+                last += 1
+            i_end = order[last]
+            pieces.append(_box_piece(a[j, i], b[j, i_end], a2[j, i], outward[j, i], thickness))
+            q = last + 1
+    return pieces
+
+
+def _same_run(j, i, i_next, rect, outward, sweep, tol) -> bool:
+    return bool(
+        rect[j, i_next]
+        and np.dot(outward[j, i], outward[j, i_next]) > 1.0 - 1e-9
+        and np.linalg.norm(sweep[j, i] - sweep[j, i_next]) < tol
+    )
+
+
+def _run_start(outward_ring: np.ndarray, rect_ring: np.ndarray) -> int:
+    previous = np.roll(outward_ring, 1, axis=0)
+    changes = np.flatnonzero((np.einsum("ik,ik->i", outward_ring, previous) < 1.0 - 1e-9) | ~rect_ring)
+    return int(changes[0]) if len(changes) else 0
+
+
+def pieces_summary(pieces: list[ConvexPiece]) -> dict:
+    """Return counts of boxes and general convex panels."""
+    boxes = sum(p.is_box for p in pieces)
+    return {"pieces": len(pieces), "boxes": boxes, "convex_panels": len(pieces) - boxes}

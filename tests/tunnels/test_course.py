@@ -1,0 +1,117 @@
+"""Course outputs: inward normals, closedness, open ends, rising difficulty, determinism."""
+
+import math
+
+import numpy as np
+import pytest
+
+from squid.tunnels import TUNNEL_CLASSES, make_course
+
+NUM_RAYS = 64
+
+
+def _axis_rays(course, rays, every=1):
+    """Return origins and directions of fans of rays from the pathway axis at every ring."""
+    cl = course.centerline
+    angles = np.linspace(0, 2 * math.pi, NUM_RAYS, endpoint=False)
+    origins, dirs = [], []
+    for j in range(1, len(cl.s) - 1, every):
+        # The pathway axis sits between floor and ceiling heights (both measured on the centerline).
+        mid = 0.5 * (course.floor_height[j] + course.ceiling_height[j]) - cl.points[j, 2]
+        o = cl.points[j] + mid / cl.up[j, 2] * cl.up[j]
+        d = np.cos(angles)[:, None] * cl.lateral[j] + np.sin(angles)[:, None] * cl.up[j]
+        origins.append(np.repeat(o[None], NUM_RAYS, 0))
+        dirs.append(d)
+    return np.concatenate(origins), np.concatenate(dirs)
+
+
+@pytest.mark.parametrize("cls", TUNNEL_CLASSES)
+def test_normals_point_into_pathway_and_section_is_closed(courses, rays, cls):
+    cast, _ = rays
+    course = courses[cls, "medium"]
+    origins, dirs = _axis_rays(course, rays)
+    hits, faces = cast(course.mesh, origins, dirs)
+    assert np.all(faces >= 0), "a ray from the axis escaped: the section is not closed"
+    facing = np.einsum("ij,ij->i", course.mesh.face_normals[faces], dirs)
+    assert np.all(facing < 0)
+
+
+@pytest.mark.parametrize("cls", TUNNEL_CLASSES)
+def test_mesh_is_closed_except_entry_and_exit(courses, cls):
+    course = courses[cls, "high"]
+    m, k = course.rings.shape[:2]
+    edges = np.sort(course.mesh.edges, axis=1)
+    unique, counts = np.unique(edges, axis=0, return_counts=True)
+    boundary = unique[counts == 1]
+    assert np.all(counts <= 2)
+    ring_of = boundary // k
+    assert len(boundary) == 2 * k
+    assert set(ring_of.ravel().tolist()) == {0, m - 1}
+
+
+@pytest.mark.parametrize("cls", TUNNEL_CLASSES)
+def test_entry_and_exit_are_open(courses, rays, cls):
+    cast, _ = rays
+    course = courses[cls, "low"]
+    cl = course.centerline
+    lift = 0.5 * (course.ceiling_height[0] + course.floor_height[0])
+    entry_inside = cl.points[0] + 0.2 * cl.tangents[0] + [0, 0, lift]
+    exit_inside = cl.points[-1] - 0.2 * cl.tangents[-1] + [0, 0, lift]
+    _, faces = cast(course.mesh, np.stack([entry_inside, exit_inside]), np.stack([-cl.tangents[0], cl.tangents[-1]]))
+    assert np.all(faces == -1)
+    np.testing.assert_allclose(course.entry, 0.0)
+    np.testing.assert_allclose(cl.tangents[0], [1, 0, 0], atol=1e-12)
+
+
+@pytest.mark.parametrize("cls", TUNNEL_CLASSES)
+def test_floor_and_ceiling_heights_match_ray_casts(courses, rays, cls):
+    cast, _ = rays
+    course = courses[cls, "medium"]
+    cl = course.centerline
+    mid = 0.5 * (course.floor_height + course.ceiling_height)
+    origins = np.stack([cl.points[:, 0], cl.points[:, 1], mid], axis=1)
+    # Vertical rays: on a slope they meet the section a little off the ring; compare on level rings.
+    level = np.abs(cl.tangents[:, 2]) < 1e-9
+    down, _ = cast(course.mesh, origins[level], [0, 0, -1])
+    up, _ = cast(course.mesh, origins[level], [0, 0, 1])
+    np.testing.assert_allclose(down[:, 2], course.floor_height[level], atol=1e-6)
+    np.testing.assert_allclose(up[:, 2], course.ceiling_height[level], atol=1e-6)
+    expected_floor = -0.2 if cls == "gap" else 0.0  # gap: the trench below the void
+    assert course.floor_height[0] == pytest.approx(expected_floor)
+
+
+@pytest.mark.parametrize("cls", TUNNEL_CLASSES)
+def test_difficulty_rises_along_the_chain(cls):
+    for kwargs in ({"difficulty": 1.0}, {"band": "medium"}, {}):
+        course = make_course(cls, seed=7, **kwargs)
+        d = np.array([b["difficulty"] for b in course.params])
+        assert np.all(np.diff(d) >= 0), d
+        assert np.all(np.diff(course.labels.difficulty) >= -1e-12)
+        assert np.all(course.labels.class_index == TUNNEL_CLASSES.index(cls))
+        assert np.all(np.diff(course.centerline.s) > 0)
+
+
+def test_same_seed_same_course_different_seed_differs():
+    a = make_course("triangle", difficulty=1.5, seed=11)
+    b = make_course("triangle", difficulty=1.5, seed=11)
+    c = make_course("triangle", difficulty=1.5, seed=12)
+    np.testing.assert_array_equal(a.mesh.vertices, b.mesh.vertices)
+    assert a.to_json() == b.to_json()
+    assert a.mesh.vertices.shape != c.mesh.vertices.shape or not np.allclose(a.mesh.vertices, c.mesh.vertices)
+    assert a.params != c.params
+
+
+@pytest.mark.parametrize("cls", TUNNEL_CLASSES)
+def test_triangle_count_stays_modest(courses, cls):
+    assert len(courses[cls, "high"].mesh.faces) <= 4000
+
+
+def test_json_metadata_round_trips():
+    import json
+
+    course = make_course("half_circle", band="high", seed=2, num_blocks=3)
+    data = json.loads(course.to_json(centerline=True))
+    assert data["tunnel_class"] == "half_circle" and len(data["blocks"]) == 3
+    assert data["length_m"] == pytest.approx(course.length)
+    assert len(data["floor_height"]) == len(course.centerline.s)
+    assert {b["z_normal"] for b in data["blocks"]} <= {-1, 1}

@@ -1,0 +1,86 @@
+"""Cross-sections measured by ray casts from the centerline against analytic shapes."""
+
+import math
+
+import numpy as np
+import pytest
+
+BANDS = ("low", "medium", "high")
+
+
+def _section_hits(course, k, center_v, angles, rays):
+    cast, block_frame = rays
+    p, lat, up = block_frame(course, k)
+    origin = p + center_v * up
+    dirs = np.cos(angles)[:, None] * lat + np.sin(angles)[:, None] * up
+    hits, _ = cast(course.mesh, np.repeat(origin[None], len(angles), 0), dirs)
+    uv = np.stack([(hits - p) @ lat, (hits - p) @ up], axis=1)
+    return uv, np.linalg.norm(hits - origin, axis=1)
+
+
+@pytest.mark.parametrize("band", BANDS)
+def test_circle_radius_within_one_percent(courses, rays, band):
+    course = courses["circle", band]
+    angles = np.linspace(0, 2 * math.pi, 90, endpoint=False)
+    for k, block in enumerate(course.params):
+        r = block["radius"]
+        _, dist = _section_hits(course, k, r, angles, rays)
+        assert np.all(np.isfinite(dist))
+        np.testing.assert_allclose(dist, r, rtol=0.01)
+
+
+@pytest.mark.parametrize("band", BANDS)
+def test_triangle_edge_and_rotation(courses, rays, band):
+    course = courses["triangle", band]
+    angles = np.radians(np.arange(0.0, 360.0, 0.25))
+    for k, block in enumerate(course.params):
+        edge, theta = block["edge"], block["rotation_deg"]
+        inradius = edge / (2 * math.sqrt(3))
+        # Floor below the axis: the down ray meets the edge whose normal is nearest straight down.
+        delta = min(abs((theta + 120 * q + 180) % 360 - 180) for q in range(3))
+        lift = inradius / math.cos(math.radians(delta))
+        _, dist = _section_hits(course, k, lift, angles, rays)
+        assert dist.min() == pytest.approx(inradius, rel=0.005)
+        assert dist.max() == pytest.approx(2 * inradius, rel=0.005)  # circumradius l / sqrt(3)
+        # Edge from circumradius; rotation from where the vertices are (90 deg + theta, mod 120).
+        assert math.sqrt(3) * dist.max() == pytest.approx(edge, rel=0.005)
+        vertex = math.degrees(angles[np.argmax(dist)])
+        assert abs(((vertex - 90 - theta) + 60) % 120 - 60) < 0.5
+
+
+@pytest.mark.parametrize("band", BANDS)
+def test_gap_width_and_shelf_angle(courses, rays, band):
+    cast, block_frame = rays
+    course = courses["gap", band]
+    ceiling = 0.45
+    for k, block in enumerate(course.params):
+        g, phi = block["gap_width"], block["shelf_angle_deg"]
+        p, lat, up = block_frame(course, k)
+        u = np.arange(-0.4, 0.4, 0.001)
+        origins = p + u[:, None] * lat + 0.5 * ceiling * up
+        hits, _ = cast(course.mesh, origins, -up)
+        v = (hits - p) @ up
+        in_void = v < -0.1
+        assert (in_void.sum() * 0.001) == pytest.approx(g, abs=0.003)
+        shelf = (u > g / 2 + 0.02) & (u < g / 2 + 0.3)
+        slope = np.polyfit(u[shelf], v[shelf], 1)[0]
+        assert math.degrees(math.atan(slope)) == pytest.approx(phi, abs=0.1)
+        assert v[in_void].min() == pytest.approx(-0.2, abs=1e-6)  # the trench floor closes the world
+
+
+@pytest.mark.parametrize("band", BANDS)
+def test_half_circle_open_side_follows_z_normal(courses, rays, band):
+    course = courses["half_circle", band]
+    up_angles = np.radians(np.arange(30, 151, 10))
+    down_angles = -up_angles
+    seen = set()
+    for k, block in enumerate(course.params):
+        r, n = block["radius"], block["z_normal"]
+        seen.add(n)
+        arc_center_v = 0.0 if n == 1 else r  # circle center: on the floor chord, or on the ceiling chord
+        uv_up, _ = _section_hits(course, k, r / 2, up_angles, rays)
+        uv_down, _ = _section_hits(course, k, r / 2, down_angles, rays)
+        arc_side, flat_side = (uv_up, uv_down) if n == 1 else (uv_down, uv_up)
+        np.testing.assert_allclose(np.hypot(arc_side[:, 0], arc_side[:, 1] - arc_center_v), r, rtol=0.01)
+        np.testing.assert_allclose(flat_side[:, 1], arc_center_v, atol=1e-6)  # the arc's open side, on the chord
+    assert seen <= {-1, 1}
