@@ -1,0 +1,112 @@
+"""Passability report: per class and band, the Go2 envelope's clearance, plus the cross-section figure.
+
+    python -m squid.tunnels.report [--margin 0.01] [--out docs/figures/tunnel_cross_sections.png]
+"""
+
+from __future__ import annotations
+
+import argparse
+import itertools
+
+import numpy as np
+
+from .difficulty import BANDS, TABLE_II
+from .passability import DEFAULT_MARGIN, GO2_CROUCH_HEIGHT, GO2_CROUCH_WIDTH, passability
+from .profiles import TUNNEL_CLASSES, make_profile
+
+ROTATION_STEP_DEG = 15.0
+
+
+def band_profiles(tunnel_class: str, band: str) -> list:
+    """Return the cross-sections at the corners of a Table II band (rotations every 15 deg, both flips)."""
+    ranges = dict(TABLE_II[tunnel_class][band])
+    axes = {}
+    for name, (lo, hi) in ranges.items():
+        if name == "rotation_deg":  # the triangle repeats every 120 deg
+            axes[name] = list(np.arange(lo, min(hi, 120.0) + 1e-9, ROTATION_STEP_DEG))
+        else:
+            axes[name] = [lo, hi]
+    if tunnel_class == "half_circle":
+        axes["z_normal"] = [1, -1]
+    names = list(axes)
+    return [make_profile(tunnel_class, **dict(zip(names, values))) for values in itertools.product(*axes.values())]
+
+
+def band_passability(tunnel_class: str, band: str, margin: float = DEFAULT_MARGIN) -> dict:
+    """Return the worst and best height clearance (m) over a band and whether a Go2 passes."""
+    fits = [passability(p, margin=margin) for p in band_profiles(tunnel_class, band)]
+    clear = np.array([f.height_clearance for f in fits])
+    ok = np.array([f.passable for f in fits])
+    verdict = "yes" if ok.all() else ("no" if not ok.any() else "partly")
+    return {"class": tunnel_class, "band": band, "clearance_min": float(clear.min()),
+            "clearance_max": float(clear.max()), "passable": verdict}
+
+
+def report_rows(margin: float = DEFAULT_MARGIN) -> list[dict]:
+    """Return the passability of every class and band."""
+    return [band_passability(c, b, margin) for c in TUNNEL_CLASSES for b in BANDS]
+
+
+def representative_profile(tunnel_class: str, band: str):
+    """Return the cross-section at the middle of a band (rotation at the band's midpoint too)."""
+    params = {name: 0.5 * (lo + hi) for name, (lo, hi) in TABLE_II[tunnel_class][band].items()}
+    if tunnel_class == "half_circle":
+        params["z_normal"] = {"low": 1, "medium": -1, "high": 1}[band]  # show both flips
+    return make_profile(tunnel_class, **params)
+
+
+def plot_cross_sections(path: str, margin: float = DEFAULT_MARGIN) -> None:
+    """Write a PNG of the four cross-sections at low/medium/high with the Go2 envelope drawn in."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from matplotlib.patches import Polygon, Rectangle
+
+    fig, axes = plt.subplots(len(TUNNEL_CLASSES), len(BANDS), figsize=(9, 11.5))
+    for (r, cls), (c, band) in itertools.product(enumerate(TUNNEL_CLASSES), enumerate(BANDS)):
+        ax = axes[r, c]
+        profile = representative_profile(cls, band)
+        poly = profile.polygon()
+        fit = passability(profile, margin=margin)
+        lo, hi = poly.min(0) - 0.08, poly.max(0) + 0.08
+        ax.add_patch(Rectangle(lo, *(hi - lo), color="0.55"))  # the solid the pathway is carved from
+        ax.add_patch(Polygon(poly, closed=True, facecolor="white", edgecolor="k", lw=1.2))
+        w, h = fit.required_width, fit.required_height
+        if fit.passable:
+            u, v = fit.box_center
+            ax.add_patch(Rectangle((u - w / 2, v - h / 2), w, h, fill=False, ec="tab:green", lw=2))
+        else:
+            ax.add_patch(Rectangle((-w / 2, 0.0), w, h, fill=False, ec="tab:red", lw=2, ls="--"))
+        text = ", ".join(f"{k}={v:.2f}" if isinstance(v, float) else f"{k}={v}" for k, v in profile.params().items()
+                         if k not in ("shelf_width", "trench_depth", "ceiling"))
+        ax.set_title(f"{cls} / {band}\n{text}\nclearance {fit.height_clearance:+.3f} m", fontsize=7.5)
+        ax.set_xlim(-0.65, 0.65)
+        ax.set_ylim(-0.3, 0.9)
+        ax.set_aspect("equal")
+        ax.tick_params(labelsize=6)
+    fig.suptitle(f"Tunnel cross-sections (Table II band midpoints), Go2 crouched envelope "
+                 f"{GO2_CROUCH_WIDTH:.2f} x {GO2_CROUCH_HEIGHT:.2f} m + {margin:.2f} m margin\n"
+                 "green: fits, red dashed: blocked; units m, v = 0 is the floor datum", fontsize=9)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def main(argv=None) -> None:
+    """Print the passability table and write the cross-section figure."""
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--margin", type=float, default=DEFAULT_MARGIN, help="envelope margin (m)")
+    parser.add_argument("--out", default="docs/figures/tunnel_cross_sections.png", help="PNG path")
+    args = parser.parse_args(argv)
+    print(f"Go2 crouched envelope {GO2_CROUCH_WIDTH} m wide x {GO2_CROUCH_HEIGHT} m tall, margin {args.margin} m")
+    print(f"{'class':<12}{'band':<8}{'clearance min..max (m)':>24}  passable")
+    for row in report_rows(args.margin):
+        print(f"{row['class']:<12}{row['band']:<8}{row['clearance_min']:>+11.3f} ..{row['clearance_max']:>+8.3f}     "
+              f"  {row['passable']}")
+    plot_cross_sections(args.out, args.margin)
+    print(f"wrote {args.out}")
+
+
+if __name__ == "__main__":
+    main()
