@@ -41,6 +41,17 @@ class CourseOptions:
     wall_thickness: float = WALL_THICKNESS
     base_angles: int = 12  # extra ring rays so blends between unlike sections stay smooth
 
+    def check(self) -> "CourseOptions":
+        """Return self, or raise ValueError naming the first field outside its allowed range."""
+        limits = {"block_length": (0.1, 10.0), "passage_length": (0.05, 10.0), "passage_segments": (1, 32),
+                  "entry_length": (0.05, 10.0), "lead_length": (0.05, 10.0), "slope_max_deg": (0.0, 30.0),
+                  "turn_max_deg": (0.0, 90.0), "wall_thickness": (0.001, 1.0), "base_angles": (0, 360)}
+        for name, (lo, hi) in limits.items():
+            value = getattr(self, name)
+            if not lo <= value <= hi:
+                raise ValueError(f"CourseOptions.{name}={value!r} is outside the allowed range [{lo}, {hi}]")
+        return self
+
 
 @dataclass
 class Labels:
@@ -138,7 +149,7 @@ def make_course(
     for evaluation. With neither, the course spans the class's whole training range.
     """
     check_tunnel_class(tunnel_class)
-    opt = options or CourseOptions()
+    opt = (options or CourseOptions()).check()
     if difficulty is not None and band is not None:
         raise ValueError(f"give difficulty={difficulty!r} or band={band!r}, not both")
     if not isinstance(num_blocks, (int, np.integer)) or not 1 <= num_blocks <= 64:
@@ -217,6 +228,7 @@ def _assemble(tunnel_class, profiles, pitches, turns, opt, seed, band, difficult
     uv_radius = (1 - w) * radii[k0s] + w * radii[k1s]
     uv = uv_center[:, None, :] + uv_radius[..., None] * directions[None]
     rings = ring_vertices(centerline.points, centerline.lateral, centerline.up, uv)
+    _check_rings_advance(rings, centerline, opt)
     i_down, i_up = int(np.argmin(np.abs(angles + math.pi / 2))), int(np.argmin(np.abs(angles - math.pi / 2)))
     is_block = np.array([kinds[i] == "block" for i in sec_ids])
     labels = Labels(
@@ -238,6 +250,19 @@ def _assemble(tunnel_class, profiles, pitches, turns, opt, seed, band, difficult
         labels=labels, floor_height=rings[:, i_down, 2].copy(), ceiling_height=rings[:, i_up, 2].copy(),
         rings=rings, profiles=list(profiles),
     )
+
+
+def _check_rings_advance(rings, centerline, opt) -> None:
+    """Raise ValueError if a bend is so tight that the wall on its inside folds over itself."""
+    step_dir = centerline.points[1:] - centerline.points[:-1]
+    step_dir /= np.linalg.norm(step_dir, axis=1, keepdims=True)
+    advance = np.einsum("jkc,jc->jk", rings[1:] - rings[:-1], step_dir)
+    if advance.min() <= 0.0:
+        raise ValueError(
+            f"CourseOptions.turn_max_deg={opt.turn_max_deg!r} with passage_length={opt.passage_length!r} m and "
+            f"passage_segments={opt.passage_segments!r} folds the inner wall of a bend; allowed: a turn per "
+            "segment with half-width * tan(turn) < segment length"
+        )
 
 
 def _angle_functions(sections, starts):

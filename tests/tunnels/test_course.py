@@ -115,3 +115,12 @@ def test_json_metadata_round_trips():
     assert data["length_m"] == pytest.approx(course.length)
     assert len(data["floor_height"]) == len(course.centerline.s)
     assert {b["z_normal"] for b in data["blocks"]} <= {-1, 1}
+
+
+def test_options_that_fold_the_wall_or_vanish_raise():
+    from squid.tunnels import CourseOptions
+
+    with pytest.raises(ValueError, match=r"turn_max_deg=80.*folds"):
+        make_course("gap", seed=1, options=CourseOptions(turn_max_deg=80, passage_segments=1))
+    with pytest.raises(ValueError, match=r"wall_thickness=0.*\[0\.001, 1\.0\]"):
+        make_course("circle", options=CourseOptions(wall_thickness=0))

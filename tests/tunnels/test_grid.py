@@ -1,0 +1,72 @@
+"""Terrain grid layout, merged outputs, and the package's import rules."""
+
+import ast
+import pathlib
+
+import numpy as np
+import pytest
+
+from squid.tunnels import DIFFICULTY_MAX, TUNNEL_CLASSES, make_grid
+
+ROWS, COLS, BLOCKS = 3, 4, 2
+
+
+@pytest.fixture(scope="module")
+def grid():
+    return make_grid(TUNNEL_CLASSES, num_rows=ROWS, num_cols=COLS, num_blocks=BLOCKS, seed=5)
+
+
+def test_grid_shapes_classes_and_difficulty(grid):
+    assert grid.origins.shape == (ROWS, COLS, 3)
+    np.testing.assert_array_equal(grid.class_index[0], [0, 1, 2, 3])  # columns cycle over the classes
+    np.testing.assert_array_equal(grid.difficulty_level[:, 0], np.arange(ROWS))
+    for j, cls in enumerate(TUNNEL_CLASSES):
+        np.testing.assert_allclose(grid.difficulty[:, j], np.linspace(0, DIFFICULTY_MAX[cls], ROWS))
+        assert all(grid.courses[i][j].tunnel_class == cls for i in range(ROWS))
+
+
+def test_origins_are_entries_on_the_floor(grid):
+    for _, _, course, origin in grid.placed():
+        assert origin[2] == 0.0 and course.entry[2] == 0.0
+    first = grid.pieces[: len(grid.courses[0][0].pieces)]
+    np.testing.assert_allclose(first[0].vertices - grid.courses[0][0].pieces[0].vertices, np.broadcast_to(
+        grid.origins[0, 0] - grid.courses[0][0].entry, first[0].vertices.shape))
+
+
+def test_merged_mesh_and_pieces_and_no_overlap(grid):
+    assert len(grid.mesh.faces) == sum(len(c.mesh.faces) for _, _, c, _ in grid.placed())
+    assert len(grid.pieces) == sum(len(c.pieces) for _, _, c, _ in grid.placed())
+    boxes = []
+    for _, _, course, origin in grid.placed():
+        v = np.concatenate([p.vertices for p in course.pieces]) - course.entry + origin
+        boxes.append((v.min(0), v.max(0)))
+    for a in range(len(boxes)):
+        for b in range(a + 1, len(boxes)):
+            (lo1, hi1), (lo2, hi2) = boxes[a], boxes[b]
+            assert np.any(hi1[:2] < lo2[:2]) or np.any(hi2[:2] < lo1[:2]), "two courses overlap"
+
+
+def test_band_rows_and_bad_input():
+    grid = make_grid("gap", num_cols=2, num_blocks=1, bands=("low", "high"))
+    assert grid.origins.shape == (2, 2, 3) and grid.bands == ("low", "high")
+    assert all(c.band == "high" for c in grid.courses[1])
+    with pytest.raises(ValueError, match="'hexagon'"):
+        make_grid("hexagon")
+    with pytest.raises(ValueError, match=r"num_rows=0.*\[1, 1000\]"):
+        make_grid("circle", num_rows=0)
+    with pytest.raises(ValueError, match="'extreme'"):
+        make_grid("circle", bands=("extreme",))
+
+
+def test_tunnels_never_import_the_simulator():
+    root = pathlib.Path(__file__).resolve().parents[2] / "squid" / "tunnels"
+    for path in root.glob("*.py"):
+        tree = ast.parse(path.read_text())
+        for node in ast.walk(tree):
+            if isinstance(node, (ast.Import, ast.ImportFrom)):
+                names = [a.name for a in node.names] if isinstance(node, ast.Import) else [node.module or ""]
+                for name in names:
+                    top = name.split(".")[0]
+                    assert top not in ("torch", "warp", "newton"), f"{path.name} imports {name}"
+                    if top in ("pxr", "coacd"):  # heavy optional interop: only inside functions
+                        assert node.col_offset > 0, f"{path.name} imports {name} at module level"
