@@ -80,7 +80,6 @@ def build_pieces(rings: np.ndarray, thickness: float = WALL_THICKNESS, tol: floa
     pieces: list[ConvexPiece] = []
     m1, k = rings.shape[0] - 1, rings.shape[1]
     for j in range(m1):
-        i = 0
         # Start runs at a vertex where the plane changes, so a run never wraps round the ring.
         start = _run_start(outward[j], rect[j])
         order = [(start + q) % k for q in range(k)]

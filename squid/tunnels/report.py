@@ -55,6 +55,34 @@ def representative_profile(tunnel_class: str, band: str):
     return make_profile(tunnel_class, **params)
 
 
+def _plot_course(ax_plan, ax_side, tunnel_class: str) -> None:
+    """Draw a training course (d from 0 to d_max) in plan (x, y) and side elevation (s, z)."""
+    from matplotlib.patches import Rectangle
+
+    from .course import make_course
+
+    course = make_course(tunnel_class, seed=1)
+    cl, rings = course.centerline, course.rings
+    lateral_extent = np.einsum("mkc,mc->mk", rings - cl.points[:, None], cl.lateral)
+    left = cl.points + lateral_extent.max(axis=1)[:, None] * cl.lateral
+    right = cl.points + lateral_extent.min(axis=1)[:, None] * cl.lateral
+    ax_plan.fill(np.r_[left[:, 0], right[::-1, 0]], np.r_[left[:, 1], right[::-1, 1]], color="0.85", ec="k", lw=0.6)
+    ax_plan.plot(cl.points[:, 0], cl.points[:, 1], color="tab:pink", lw=1.2)
+    ax_plan.set_aspect("equal")
+    ax_plan.set_title(f"{tunnel_class} course, d 0..max: plan (m)", fontsize=7.5)
+    low, high = course.floor_height.min() - 0.1, course.ceiling_height.max() + 0.1
+    ax_side.add_patch(Rectangle((0, low), course.length, high - low, color="0.55"))  # the solid
+    ax_side.fill_between(cl.s, course.floor_height, course.ceiling_height, color="white", ec="k", lw=0.6)
+    for block in course.params:
+        ax_side.axvspan(block["s_start"], block["s_end"], ymin=0.0, ymax=0.04, color="tab:blue",
+                        alpha=0.2 + 0.8 * block["difficulty"] / max(b["difficulty"] for b in course.params))
+    ax_side.set_xlim(0, course.length)
+    ax_side.set_ylim(low, high)
+    ax_side.set_title("floor, ceiling z vs s (m); blue: blocks", fontsize=7.5)
+    for ax in (ax_plan, ax_side):
+        ax.tick_params(labelsize=6)
+
+
 def plot_cross_sections(path: str, margin: float = DEFAULT_MARGIN) -> None:
     """Write a PNG of the four cross-sections at low/medium/high with the Go2 envelope drawn in."""
     import matplotlib
@@ -63,9 +91,12 @@ def plot_cross_sections(path: str, margin: float = DEFAULT_MARGIN) -> None:
     import matplotlib.pyplot as plt
     from matplotlib.patches import Polygon, Rectangle
 
-    fig, axes = plt.subplots(len(TUNNEL_CLASSES), len(BANDS), figsize=(9, 11.5))
+    fig = plt.figure(figsize=(13, 11.5))
+    grid = fig.add_gridspec(len(TUNNEL_CLASSES), len(BANDS) + 2, width_ratios=[1] * len(BANDS) + [1.2, 1.2])
+    for r, cls in enumerate(TUNNEL_CLASSES):
+        _plot_course(fig.add_subplot(grid[r, len(BANDS)]), fig.add_subplot(grid[r, len(BANDS) + 1]), cls)
     for (r, cls), (c, band) in itertools.product(enumerate(TUNNEL_CLASSES), enumerate(BANDS)):
-        ax = axes[r, c]
+        ax = fig.add_subplot(grid[r, c])
         profile = representative_profile(cls, band)
         poly = profile.polygon()
         fit = passability(profile, margin=margin)

@@ -23,8 +23,20 @@ def test_usd_round_trip_course(tmp_path):
     np.testing.assert_allclose(points, course.mesh.vertices, atol=1e-6)  # float32 in USD
     np.testing.assert_array_equal(indices, course.mesh.faces)
     assert UsdGeom.GetStageUpAxis(stage) == UsdGeom.Tokens.z
-    pieces = [p for p in stage.Traverse() if p.GetParent().GetName() == "pieces"]
-    assert len(pieces) == len(course.pieces)
+    prims = [p for p in stage.Traverse() if p.GetParent().GetName() == "pieces"]
+    assert len(prims) == len(course.pieces)
+    # A box comes back as a size-2 cube whose transform puts its corners on the panel's corners.
+    signs = np.array([[x, y, z, 1.0] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)])
+    checked = 0
+    for prim, piece in zip(prims, course.pieces):
+        if piece.is_box:
+            assert prim.IsA(UsdGeom.Cube)
+            matrix = np.array(UsdGeom.Xformable(prim).ComputeLocalToWorldTransform(Usd.TimeCode.Default()))
+            corners = (signs @ matrix)[:, :3]  # USD matrices act on row vectors
+            d = np.linalg.norm(corners[:, None] - piece.vertices[None], axis=-1)
+            assert d.min(axis=1).max() < 1e-5
+            checked += 1
+    assert checked > 0
 
 
 def test_usd_round_trip_grid_and_cli(tmp_path, capsys):
