@@ -22,6 +22,7 @@ from .profiles import (
     TriangleProfile,
     check_range,
     check_tunnel_class,
+    make_profile,
 )
 
 BANDS = ("low", "medium", "high")
@@ -137,8 +138,7 @@ def sample_band_profiles(tunnel_class: str, band: str, count: int, rng: np.rando
         params = {name: float(values[name][k]) for name in ranges}
         if tunnel_class == "half_circle":
             params["z_normal"] = _flip(rng)
-        profiles.append({"triangle": TriangleProfile, "circle": CircleProfile,
-                         "half_circle": HalfCircleProfile, "gap": GapProfile}[tunnel_class](**params))
+        profiles.append(make_profile(tunnel_class, **params))
     return profiles
 
 

@@ -104,12 +104,15 @@ class TriangleProfile(Profile):
         return float(radial_distances(self._raw(), np.zeros(2), np.array([-math.pi / 2]))[0])
 
     def polygon(self) -> np.ndarray:
+        """Return the three corners (3, 2) m, counter-clockwise."""
         return self._raw() + np.array([0.0, self._lift()])
 
     def center(self) -> np.ndarray:
+        """Return the centroid (u, v) m."""
         return np.array([0.0, self._lift()])
 
     def params(self) -> dict:
+        """Return edge (m) and rotation (deg)."""
         return {"edge": float(self.edge), "rotation_deg": float(self.rotation_deg)}
 
 
@@ -124,13 +127,16 @@ class CircleProfile(Profile):
         check_range("radius", self.radius, 0.03, 5.0)
 
     def polygon(self) -> np.ndarray:
+        """Return the circle as a regular polygon (CIRCLE_SEGMENTS, 2) m."""
         ang = np.linspace(-math.pi / 2, 1.5 * math.pi, CIRCLE_SEGMENTS, endpoint=False)
         return self.center() + self.radius * np.stack([np.cos(ang), np.sin(ang)], axis=1)
 
     def center(self) -> np.ndarray:
+        """Return the circle's center (u, v) m."""
         return np.array([0.0, self.radius])
 
     def params(self) -> dict:
+        """Return the radius (m)."""
         return {"radius": float(self.radius)}
 
 
@@ -153,6 +159,7 @@ class HalfCircleProfile(Profile):
             raise ValueError(f"z_normal={self.z_normal!r} is not allowed; use -1 or +1")
 
     def polygon(self) -> np.ndarray:
+        """Return the arc's points (ARC_SEGMENTS + 1, 2) m; the chord closes the polygon."""
         r = self.radius
         ang = np.linspace(0.0, math.pi, ARC_SEGMENTS + 1)
         arc = r * np.stack([np.cos(ang), np.sin(ang)], axis=1)  # from (r, 0) over the top to (-r, 0)
@@ -162,9 +169,11 @@ class HalfCircleProfile(Profile):
         return flipped
 
     def center(self) -> np.ndarray:
+        """Return the point halfway between chord and arc apex (u, v) m."""
         return np.array([0.0, self.radius / 2.0])
 
     def params(self) -> dict:
+        """Return the radius (m) and the Z-normal (+1 or -1)."""
         return {"radius": float(self.radius), "z_normal": int(self.z_normal)}
 
 
@@ -195,6 +204,7 @@ class GapProfile(Profile):
         check_range("shelf_angle_deg", self.shelf_angle_deg, 0.0, round(limit, 3))
 
     def polygon(self) -> np.ndarray:
+        """Return the eight corners (8, 2) m: trench, shelves, side walls, ceiling."""
         g2 = self.gap_width / 2.0
         w2 = g2 + self.shelf_width
         rise = self.shelf_width * math.tan(math.radians(self.shelf_angle_deg))
@@ -207,10 +217,12 @@ class GapProfile(Profile):
         )
 
     def center(self) -> np.ndarray:
+        """Return the point (u, v) m halfway up the passage above the void."""
         # Above the void, so the trench is seen through it and the polygon is star-shaped.
         return np.array([0.0, self.ceiling / 2.0])
 
     def params(self) -> dict:
+        """Return gap width, shelf width, trench depth, ceiling (m) and shelf angle (deg)."""
         return {
             "gap_width": float(self.gap_width),
             "shelf_angle_deg": float(self.shelf_angle_deg),

@@ -72,7 +72,7 @@ def test_coacd_import_keeps_the_pathway_hollow(tmp_path):
     assert not inside(axis).any()
     assert inside(wall).mean() > 0.9
     out = tmp_path / "tube.usda"
-    importer.export_imported_usd(tunnel, out)
+    importer.main([str(path), "--out", str(out), "--threshold", "0.1"])
     assert export.usd_triangle_count(out) == len(tunnel.mesh.faces)
 
 

@@ -5,6 +5,8 @@ import math
 import numpy as np
 import pytest
 
+from squid.tunnels import CircleProfile, GapProfile, HalfCircleProfile, TriangleProfile
+
 BANDS = ("low", "medium", "high")
 
 
@@ -84,3 +86,20 @@ def test_half_circle_open_side_follows_z_normal(courses, rays, band):
         np.testing.assert_allclose(np.hypot(arc_side[:, 0], arc_side[:, 1] - arc_center_v), r, rtol=0.01)
         np.testing.assert_allclose(flat_side[:, 1], arc_center_v, atol=1e-6)  # the arc's open side, on the chord
     assert seen <= {-1, 1}
+
+
+@pytest.mark.parametrize(
+    "profile",
+    [TriangleProfile(edge=0.4, rotation_deg=37.0), CircleProfile(radius=0.2), HalfCircleProfile(radius=0.3, z_normal=-1),
+     GapProfile(gap_width=0.3, shelf_angle_deg=12.0)],
+)
+def test_profiles_are_closed_ccw_and_star_shaped(profile):
+    poly = profile.polygon()
+    u, v = poly[:, 0], poly[:, 1]
+    assert 0.5 * np.sum(u * np.roll(v, -1) - np.roll(u, -1) * v) > 0  # counter-clockwise: positive area
+    # Star-shaped: every vertex is the first boundary point its own ray from the center meets.
+    d = poly - profile.center()
+    np.testing.assert_allclose(profile.radial(np.arctan2(d[:, 1], d[:, 0])), np.hypot(d[:, 0], d[:, 1]), rtol=1e-9)
+    # The floor below the axis is at v = 0 (gap: the trench bottom, 0.2 m under the shelves' edges).
+    floor = profile.center()[1] - profile.radial(np.array([-math.pi / 2]))[0]
+    assert floor == pytest.approx(-0.2 if isinstance(profile, GapProfile) else 0.0, abs=1e-12)
