@@ -1,7 +1,7 @@
 """Convex wall panels behind the inner surface, for simulators that convexify every shape.
 
-One panel per quad of the swept surface: the hull of the quad and its copy pushed ``thickness``
-metres out of the pathway. A convexified tube would fill its own hole; these panels keep the
+One panel per quad of the swept surface (or per run of coplanar quads): the hull of the quad and
+its copy pushed ``thickness`` metres out of the pathway. A convexified tube would fill its own hole; these panels keep the
 tunnel hollow. Where a run of quads is a flat rectangle the panel is an oriented box (cheapest in
 physics), given as center, quaternion (x, y, z, w) and half extents, all in metres.
 """
@@ -69,48 +69,45 @@ def _quad_geometry(rings):
 def build_pieces(rings: np.ndarray, thickness: float = WALL_THICKNESS, tol: float = 1e-7) -> list[ConvexPiece]:
     """Build convex wall panels (m) behind the tube through rings (M, K, 3).
 
-    Collinear neighbours of a flat rectangular run (same plane, same sweep vector) merge into
-    one box, so straight blocks cost a handful of boxes instead of one per polygon edge.
+    Neighbouring quads in one plane (collinear polygon edges between the same two rings) merge
+    into one panel, a box where the run is a rectangle, so a straight triangle block costs three
+    boxes instead of one per ring ray.
     """
     a, b, a2, b2, outward = _quad_geometry(rings)
     sweep = a2 - a
-    rect = (np.linalg.norm((b2 - a2) - (b - a), axis=-1) < tol) & (
-        np.abs(np.einsum("...k,...k", b - a, sweep)) < tol * np.maximum(np.linalg.norm(b - a, axis=-1), 1e-9)
+    edge = b - a
+    rect = (np.linalg.norm((b2 - a2) - edge, axis=-1) < tol) & (
+        np.abs(np.einsum("...k,...k", edge, sweep)) < tol * np.maximum(np.linalg.norm(edge, axis=-1), 1e-9)
     )
+    lift = np.einsum("...k,...k", sweep, np.cross(edge, b2 - a))  # zero when the quad is flat
+    scale = np.linalg.norm(edge, axis=-1) * np.linalg.norm(b2 - a, axis=-1)
+    flat = np.abs(lift) < tol * np.maximum(scale, 1e-12)
     pieces: list[ConvexPiece] = []
-    m1, k = rings.shape[0] - 1, rings.shape[1]
-    for j in range(m1):
-        # Start runs at a vertex where the plane changes, so a run never wraps round the ring.
-        start = _run_start(outward[j], rect[j])
+    k = rings.shape[1]
+    for j in range(rings.shape[0] - 1):
+        # Start runs where the plane changes, so a run never wraps round the ring.
+        start = _run_start(outward[j], flat[j])
         order = [(start + q) % k for q in range(k)]
         q = 0
         while q < k:
-            i = order[q]
-            if not rect[j, i]:
-                quad = np.stack([a[j, i], b[j, i], b2[j, i], a2[j, i]])
-                pieces.append(ConvexPiece(np.concatenate([quad, quad + thickness * outward[j, i]])))
-                q += 1
-                continue
             last = q
-            while last + 1 < k and _same_run(j, order[last], order[last + 1], rect, outward, sweep, tol):
+            while (last + 1 < k and flat[j, order[q]] and flat[j, order[last + 1]]
+                   and np.dot(outward[j, order[q]], outward[j, order[last + 1]]) > 1.0 - 1e-9):
                 last += 1
-            i_end = order[last]
-            pieces.append(_box_piece(a[j, i], b[j, i_end], a2[j, i], outward[j, i], thickness))
+            run = order[q:last + 1]
+            first, end = run[0], run[-1]
+            if rect[j, run].all() and np.allclose(sweep[j, run], sweep[j, first], atol=tol):
+                pieces.append(_box_piece(a[j, first], b[j, end], a2[j, first], outward[j, first], thickness))
+            else:
+                quad = np.stack([a[j, first], b[j, end], b2[j, end], a2[j, first]])
+                pieces.append(ConvexPiece(np.concatenate([quad, quad + thickness * outward[j, first]])))
             q = last + 1
     return pieces
 
 
-def _same_run(j, i, i_next, rect, outward, sweep, tol) -> bool:
-    return bool(
-        rect[j, i_next]
-        and np.dot(outward[j, i], outward[j, i_next]) > 1.0 - 1e-9
-        and np.linalg.norm(sweep[j, i] - sweep[j, i_next]) < tol
-    )
-
-
-def _run_start(outward_ring: np.ndarray, rect_ring: np.ndarray) -> int:
+def _run_start(outward_ring: np.ndarray, flat_ring: np.ndarray) -> int:
     previous = np.roll(outward_ring, 1, axis=0)
-    changes = np.flatnonzero((np.einsum("ik,ik->i", outward_ring, previous) < 1.0 - 1e-9) | ~rect_ring)
+    changes = np.flatnonzero((np.einsum("ik,ik->i", outward_ring, previous) < 1.0 - 1e-9) | ~flat_ring)
     return int(changes[0]) if len(changes) else 0
 
 
