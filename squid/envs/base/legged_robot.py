@@ -20,6 +20,9 @@ from squid.envs.base.observations import ObsGroup, ObsTerm
 from squid.envs.base.rewards import LeggedRewards
 from squid.utils.math import quat_rotate_inverse, wrap_to_pi, yaw_from_quat
 
+# MuJoCo-Warp NEFC | NJMAX_NNZ | BROADPHASE | NARROWPHASE | NVMAX, and Newton's CONTACT_PIPELINE | SOLVER_NCONMAX
+CAPACITY_OVERFLOW_BITS = 1 | 2 | 4 | 8 | 128 | 65536 | 131072
+
 
 class LeggedRobot(LeggedRewards, VecEnv):
     """Velocity-tracking legged robot in ``num_envs`` Newton worlds (one robot per world)."""
@@ -166,7 +169,8 @@ class LeggedRobot(LeggedRewards, VecEnv):
         self.actions.copy_(torch.clamp(actions.to(self.device), -clip, clip))
         self.dof_target.copy_(self.default_dof_pos + self.cfg.control.action_scale * self.actions)
         self.scene.step()
-        self.overflow_seen |= self.overflow.any()
+        # only capacity bits drop contacts or constraints; solver iteration limits are not failures
+        self.overflow_seen |= (self.overflow & CAPACITY_OVERFLOW_BITS).any()
         if self.common_step_counter % self.overflow_check_interval == 0:
             self.check_overflow()
         self.common_step_counter += 1

@@ -1,0 +1,81 @@
+"""Measure env-steps/s (physics + observations + rewards + resets) and PPO iteration time; print a table.
+
+    python benchmarks/env_throughput.py --task go2_flat --num_envs 1024 4096 --device cuda:0
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+import time
+
+import torch
+
+sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+
+
+def _sync(device: torch.device) -> None:
+    """Wait for queued GPU work so that wall-clock timings are honest."""
+    if device.type == "cuda":
+        torch.cuda.synchronize(device)
+
+
+def bench(task: str, num_envs: int, device: str, steps: int, ppo_iterations: int) -> dict:
+    """Return throughput figures for one task and env count."""
+    from squid.envs import task_registry
+    from squid.utils.runner import SquidOnPolicyRunner
+    from squid.utils.training import make_env, ppo_runner_dict
+
+    env_cfg, train_cfg = task_registry.get_cfgs(task)
+    env_cfg.env.num_envs = num_envs
+    env_cfg.sim.device = device
+    t0 = time.perf_counter()
+    env, _, _ = make_env(task, env_cfg=env_cfg, train_cfg=train_cfg)
+    build_s = time.perf_counter() - t0
+    actions = torch.zeros(num_envs, env.num_actions, device=env.device)
+    with torch.inference_mode():
+        for _ in range(10):  # warm-up: graph replays, allocator
+            env.step(actions)
+        _sync(env.device)
+        t0 = time.perf_counter()
+        for _ in range(steps):
+            env.step(0.3 * torch.randn_like(actions))
+        _sync(env.device)
+    step_s = (time.perf_counter() - t0) / steps
+    runner = SquidOnPolicyRunner(env, ppo_runner_dict(train_cfg), log_dir=None, device=str(env.device))
+    runner.learn(1)  # warm-up iteration
+    _sync(env.device)
+    t0 = time.perf_counter()
+    runner.learn(ppo_iterations)
+    _sync(env.device)
+    it_s = (time.perf_counter() - t0) / ppo_iterations
+    n_steps = train_cfg.runner.num_steps_per_env
+    return {
+        "task": task, "num_envs": num_envs, "device": device, "build_s": build_s,
+        "env_steps_per_s": num_envs / step_s, "physics_steps_per_s": num_envs * env.cfg.control.decimation / step_s,
+        "ppo_iteration_s": it_s, "ppo_env_steps_per_s": num_envs * n_steps / it_s,
+    }
+
+
+def main() -> None:
+    """Parse arguments, run each configuration, print a markdown table."""
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--task", default="go2_flat")
+    p.add_argument("--num_envs", type=int, nargs="+", default=[16])
+    p.add_argument("--device", default="cuda:0" if torch.cuda.is_available() else "cpu")
+    p.add_argument("--steps", type=int, default=200, help="timed env steps")
+    p.add_argument("--ppo_iterations", type=int, default=3, help="timed PPO iterations")
+    a = p.parse_args()
+    rows = [bench(a.task, n, a.device, a.steps, a.ppo_iterations) for n in a.num_envs]
+    card = torch.cuda.get_device_name(0) if a.device.startswith("cuda") else f"CPU ({os.cpu_count()} cores)"
+    print(f"\n{a.task} on {card}, torch {torch.__version__}\n")
+    print("| envs | env-steps/s | physics steps/s | PPO iteration [s] | PPO env-steps/s (collect+learn) | build [s] |")
+    print("|---:|---:|---:|---:|---:|---:|")
+    for r in rows:
+        print(f"| {r['num_envs']} | {r['env_steps_per_s']:,.0f} | {r['physics_steps_per_s']:,.0f} | "
+              f"{r['ppo_iteration_s']:.3f} | {r['ppo_env_steps_per_s']:,.0f} | {r['build_s']:.1f} |")
+
+
+if __name__ == "__main__":
+    main()
