@@ -10,6 +10,7 @@ from .difficulty import BANDS, DIFFICULTY_MAX, TABLE_II
 from .grid import TunnelGrid, make_grid
 from .pieces import ConvexPiece
 from .profiles import (
+    TRIANGLE_EDGE_PER_L,
     TUNNEL_CLASSES,
     CircleProfile,
     GapProfile,
@@ -20,7 +21,7 @@ from .profiles import (
 )
 
 __all__ = [
-    "BANDS", "DIFFICULTY_MAX", "TABLE_II", "TUNNEL_CLASSES",
+    "BANDS", "DIFFICULTY_MAX", "TABLE_II", "TRIANGLE_EDGE_PER_L", "TUNNEL_CLASSES",
     "CircleProfile", "ConvexPiece", "Course", "CourseOptions", "GapProfile", "HalfCircleProfile", "Labels",
     "Profile", "TriangleProfile", "TunnelGrid", "make_course", "make_grid", "make_profile",
 ]

@@ -24,12 +24,12 @@ from . import difficulty as dif
 from .centerline import Centerline, integrate_centerline
 from .mesh import build_mesh, ring_vertices
 from .pieces import WALL_THICKNESS, ConvexPiece, build_pieces
-from .profiles import TUNNEL_CLASSES, Profile, check_tunnel_class
+from .profiles import TRIANGLE_EDGE_PER_L, TUNNEL_CLASSES, Profile, check_tunnel_class
 
 
 @dataclass
 class CourseOptions:
-    """Lengths (m), segment counts, slope and turn limits (deg) and wall thickness (m) of a course."""
+    """Lengths (m), segment counts, slope and turn limits (deg), wall thickness (m) and triangle size reading."""
 
     block_length: float = 1.0  # the paper's real testbed uses 1 m segments
     passage_length: float = 0.4
@@ -40,12 +40,16 @@ class CourseOptions:
     turn_max_deg: float = 15.0  # |yaw change| in one passage
     wall_thickness: float = WALL_THICKNESS
     base_angles: int = 12  # extra ring rays so blends between unlike sections stay smooth
+    # Triangle edge per unit of the paper's l: sqrt(3) reads l as centroid-to-vertex (profiles.py
+    # says why); 1.0 reads l literally as the edge (then no triangle admits the Go2 envelope).
+    triangle_edge_per_l: float = TRIANGLE_EDGE_PER_L
 
     def check(self) -> "CourseOptions":
         """Return self, or raise ValueError naming the first field outside its allowed range."""
         limits = {"block_length": (0.1, 10.0), "passage_length": (0.05, 10.0), "passage_segments": (1, 32),
                   "entry_length": (0.05, 10.0), "lead_length": (0.05, 10.0), "slope_max_deg": (0.0, 30.0),
-                  "turn_max_deg": (0.0, 90.0), "wall_thickness": (0.001, 1.0), "base_angles": (0, 360)}
+                  "turn_max_deg": (0.0, 90.0), "wall_thickness": (0.001, 1.0), "base_angles": (0, 360),
+                  "triangle_edge_per_l": (0.5, 2.0)}
         for name, (lo, hi) in limits.items():
             value = getattr(self, name)
             if not lo <= value <= hi:
@@ -158,10 +162,11 @@ def make_course(
         raise ValueError(f"seed={seed!r} must be an integer >= 0")
     rng = np.random.default_rng([int(seed), TUNNEL_CLASSES.index(tunnel_class)])
     if band is not None:
-        profiles = dif.sample_band_profiles(tunnel_class, band, num_blocks, rng)
+        profiles = dif.sample_band_profiles(tunnel_class, band, num_blocks, rng, opt.triangle_edge_per_l)
     else:
         top = dif.DIFFICULTY_MAX[tunnel_class] if difficulty is None else dif.check_difficulty(tunnel_class, difficulty)
-        profiles = [dif.profile_from_difficulty(tunnel_class, d, rng) for d in block_difficulties(top, num_blocks, rng)]
+        profiles = [dif.profile_from_difficulty(tunnel_class, d, rng, opt.triangle_edge_per_l)
+                    for d in block_difficulties(top, num_blocks, rng)]
     pitches = np.deg2rad(rng.uniform(-opt.slope_max_deg, opt.slope_max_deg, size=num_blocks))
     turns = np.deg2rad(rng.uniform(-opt.turn_max_deg, opt.turn_max_deg, size=max(num_blocks - 1, 0)))
     return _assemble(tunnel_class, profiles, pitches, turns, opt, seed, band, difficulty)

@@ -6,6 +6,9 @@ and stop each class at the d where its main parameter reaches the hardest edge o
 so training difficulty spans low..high exactly with Table I's slopes (see docs/TUNNELS.md).
 One deviation: the gap's shelf angle uses 10 deg per unit d instead of 5, because with 5 deg the
 angle would only reach 7.5 deg when the width reaches Table II's 0.40 m (high band asks 10-15 deg).
+A second: the triangle's l (Tables I, II) is the centroid-to-vertex distance, so the edge is
+TRIANGLE_EDGE_PER_L * l = sqrt(3) l (profiles.py says why); sampling and labels work in l, the
+geometry in the edge, and every triangle block records both.
 """
 
 from __future__ import annotations
@@ -18,6 +21,7 @@ from .profiles import (
     CircleProfile,
     GapProfile,
     HalfCircleProfile,
+    TRIANGLE_EDGE_PER_L,
     Profile,
     TriangleProfile,
     check_range,
@@ -27,8 +31,8 @@ from .profiles import (
 
 BANDS = ("low", "medium", "high")
 
-EDGE_0 = 0.48  # l_0 (m): top of the triangle low band
-EDGE_SLOPE = 0.10  # m per unit d (Table I)
+TRIANGLE_L_0 = 0.48  # l_0 (m): top of the triangle low band (l, not the edge: edge = TRIANGLE_EDGE_PER_L * l)
+TRIANGLE_L_SLOPE = 0.10  # m of l per unit d (Table I)
 CIRCLE_RADIUS_0 = 0.24  # r_0 (m): top of the circle low band
 CIRCLE_RADIUS_SLOPE = 0.05  # m per unit d (Table I)
 HALF_CIRCLE_RADIUS_0 = 0.42  # r_0 (m): top of the half-circle low band
@@ -40,18 +44,19 @@ SHELF_ANGLE_SLOPE = 10.0  # deg per unit d (Table I says 5; see module docstring
 
 # Largest training difficulty per class: where the main parameter meets the high band's hard edge.
 DIFFICULTY_MAX = {
-    "triangle": round((EDGE_0 - 0.30) / EDGE_SLOPE, 6),  # 1.8
+    "triangle": round((TRIANGLE_L_0 - 0.30) / TRIANGLE_L_SLOPE, 6),  # 1.8
     "circle": round((CIRCLE_RADIUS_0 - 0.12) / CIRCLE_RADIUS_SLOPE, 6),  # 2.4
     "half_circle": round((HALF_CIRCLE_RADIUS_0 - 0.25) / HALF_CIRCLE_RADIUS_SLOPE, 6),  # 2.428571
     "gap": round((0.40 - GAP_WIDTH_0) / GAP_WIDTH_SLOPE, 6),  # 1.5
 }
 
-# Table II: per class and band, the range of each parameter (metres, degrees).
+# Table II: per class and band, the range of each parameter (metres, degrees). Triangle: l, the
+# paper's size (edge = TRIANGLE_EDGE_PER_L * l, i.e. edges 0.73-0.83 / 0.61-0.73 / 0.52-0.61 m).
 TABLE_II = {
     "triangle": {
-        "low": {"edge": (0.42, 0.48), "rotation_deg": (0.0, 90.0)},
-        "medium": {"edge": (0.35, 0.42), "rotation_deg": (0.0, 180.0)},
-        "high": {"edge": (0.30, 0.35), "rotation_deg": (0.0, 360.0)},
+        "low": {"l": (0.42, 0.48), "rotation_deg": (0.0, 90.0)},
+        "medium": {"l": (0.35, 0.42), "rotation_deg": (0.0, 180.0)},
+        "high": {"l": (0.30, 0.35), "rotation_deg": (0.0, 360.0)},
     },
     "circle": {
         "low": {"radius": (0.22, 0.24)},
@@ -71,7 +76,7 @@ TABLE_II = {
 }
 
 # The parameter that sets a block's difficulty label (sorting band samples, inverting Table I).
-MAIN_PARAMETER = {"triangle": "edge", "circle": "radius", "half_circle": "radius", "gap": "gap_width"}
+MAIN_PARAMETER = {"triangle": "l", "circle": "radius", "half_circle": "radius", "gap": "gap_width"}
 
 
 def check_band(band: str) -> str:
@@ -87,21 +92,37 @@ def check_difficulty(tunnel_class: str, difficulty: float) -> float:
     return check_range(f"difficulty (tunnel_class={tunnel_class!r})", difficulty, 0.0, d_max)
 
 
-def rotation_limit_deg(edge: float) -> float:
-    """Return the upper bound (deg) of the triangle's rotation for the band ``edge`` falls in."""
-    if edge >= 0.42:
+def check_edge_per_l(edge_per_l: float) -> float:
+    """Return the triangle's edge / l ratio as float, or raise ValueError naming it and the range."""
+    return check_range("triangle_edge_per_l", edge_per_l, 0.5, 2.0)
+
+
+def triangle_edge(l: float, edge_per_l: float = TRIANGLE_EDGE_PER_L) -> float:
+    """Return the triangle edge (m) for the paper's size ``l`` (m): edge_per_l * l."""
+    return float(l) * check_edge_per_l(edge_per_l)
+
+
+def rotation_limit_deg(l: float) -> float:
+    """Return the upper bound (deg) of the triangle's rotation for the band the size ``l`` falls in."""
+    if l >= 0.42:
         return 90.0
-    if edge >= 0.35:
+    if l >= 0.35:
         return 180.0
     return 360.0
 
 
-def profile_from_difficulty(tunnel_class: str, difficulty: float, rng: np.random.Generator) -> Profile:
-    """Map a difficulty to a cross-section by Table I; draw rotation or flip from ``rng``."""
+def profile_from_difficulty(
+    tunnel_class: str, difficulty: float, rng: np.random.Generator, edge_per_l: float = TRIANGLE_EDGE_PER_L
+) -> Profile:
+    """Map a difficulty to a cross-section by Table I; draw rotation or flip from ``rng``.
+
+    ``edge_per_l`` (triangle only) turns Table I's l into the edge: sqrt(3) by default, 1.0 literal.
+    """
     d = check_difficulty(tunnel_class, difficulty)
     if tunnel_class == "triangle":
-        edge = EDGE_0 - EDGE_SLOPE * d
-        return TriangleProfile(edge=edge, rotation_deg=float(rng.uniform(0.0, rotation_limit_deg(edge))))
+        l = TRIANGLE_L_0 - TRIANGLE_L_SLOPE * d
+        return TriangleProfile(l=l, edge_per_l=check_edge_per_l(edge_per_l),
+                               rotation_deg=float(rng.uniform(0.0, rotation_limit_deg(l))))
     if tunnel_class == "circle":
         return CircleProfile(radius=CIRCLE_RADIUS_0 - CIRCLE_RADIUS_SLOPE * d)
     if tunnel_class == "half_circle":
@@ -113,7 +134,7 @@ def difficulty_of(profile: Profile) -> float:
     """Return the Table I difficulty of a cross-section, from its main parameter."""
     p = profile.params()
     if profile.tunnel_class == "triangle":
-        d = (EDGE_0 - p["edge"]) / EDGE_SLOPE
+        d = (TRIANGLE_L_0 - p["l"]) / TRIANGLE_L_SLOPE
     elif profile.tunnel_class == "circle":
         d = (CIRCLE_RADIUS_0 - p["radius"]) / CIRCLE_RADIUS_SLOPE
     elif profile.tunnel_class == "half_circle":
@@ -123,21 +144,28 @@ def difficulty_of(profile: Profile) -> float:
     return float(min(max(d, 0.0), DIFFICULTY_MAX[profile.tunnel_class]))
 
 
-def sample_band_profiles(tunnel_class: str, band: str, count: int, rng: np.random.Generator) -> list[Profile]:
-    """Draw ``count`` cross-sections uniformly inside Table II's band, ordered by rising difficulty."""
+def sample_band_profiles(
+    tunnel_class: str, band: str, count: int, rng: np.random.Generator, edge_per_l: float = TRIANGLE_EDGE_PER_L
+) -> list[Profile]:
+    """Draw ``count`` cross-sections uniformly inside Table II's band, ordered by rising difficulty.
+
+    ``edge_per_l`` (triangle only) turns Table II's l into the edge: sqrt(3) by default, 1.0 literal.
+    """
     ranges = TABLE_II[check_tunnel_class(tunnel_class)][check_band(band)]
     values = {name: rng.uniform(lo, hi, size=count) for name, (lo, hi) in ranges.items()}
     # Sort every banded parameter towards "harder" so the chain's difficulty rises block by block.
     for name in ranges:
         if name == "rotation_deg":
             continue
-        harder_is_smaller = name in ("edge", "radius")
+        harder_is_smaller = name in ("l", "radius")
         values[name] = np.sort(values[name])[::-1] if harder_is_smaller else np.sort(values[name])
     profiles = []
     for k in range(count):
         params = {name: float(values[name][k]) for name in ranges}
         if tunnel_class == "half_circle":
             params["z_normal"] = _flip(rng)
+        if tunnel_class == "triangle":
+            params["edge_per_l"] = check_edge_per_l(edge_per_l)
         profiles.append(make_profile(tunnel_class, **params))
     return profiles
 

@@ -14,10 +14,10 @@ import os
 
 import numpy as np
 
-from .course import Course, make_course
+from .course import Course, CourseOptions, make_course
 from .grid import TunnelGrid, make_grid
 from .pieces import ConvexPiece
-from .profiles import TUNNEL_CLASSES
+from .profiles import TRIANGLE_EDGE_PER_L, TUNNEL_CLASSES
 
 
 def _define_mesh(stage, path: str, vertices: np.ndarray, faces: np.ndarray):
@@ -110,18 +110,21 @@ def main(argv=None) -> None:
     parser.add_argument("--num_blocks", type=int, default=6)
     parser.add_argument("--grid", type=int, nargs=2, metavar=("ROWS", "COLS"), help="export a grid instead")
     parser.add_argument("--pieces", action="store_true", help="also write the convex wall pieces")
+    parser.add_argument("--triangle-edge-per-l", type=float, default=TRIANGLE_EDGE_PER_L,
+                        help="triangle edge per unit of Table II's l (default sqrt(3); 1.0: l is the edge)")
     parser.add_argument("--out", required=True, help="output .usda/.usd path")
     args = parser.parse_args(argv)
+    options = CourseOptions(triangle_edge_per_l=args.triangle_edge_per_l)
     if args.grid:
         classes = TUNNEL_CLASSES if args.tunnel == "mixed" else args.tunnel
         bands = (args.band,) * args.grid[0] if args.band else None
         target = make_grid(classes, num_rows=args.grid[0], num_cols=args.grid[1], num_blocks=args.num_blocks,
-                           seed=args.seed, bands=bands)
+                           seed=args.seed, bands=bands, options=options)
     else:
         if args.tunnel == "mixed":
             parser.error("--tunnel mixed needs --grid ROWS COLS")
         target = make_course(args.tunnel, difficulty=args.difficulty, band=args.band, seed=args.seed,
-                             num_blocks=args.num_blocks)
+                             num_blocks=args.num_blocks, options=options)
     export_usd(target, args.out, with_pieces=args.pieces)
     print(f"wrote {args.out}: {usd_triangle_count(args.out)} triangles")
 

@@ -20,6 +20,16 @@ TUNNEL_CLASSES = ("triangle", "circle", "half_circle", "gap")
 CIRCLE_SEGMENTS = 40  # polygon sides of a full circle: chord sagitta 0.3% of r, well under the 1% budget
 ARC_SEGMENTS = 20  # polygon sides of the half-circle arc (same angular step as the circle)
 
+# Triangle size: the paper's Table I/II parameter l is NOT read as the edge. Read literally (edge
+# l in [0.30, 0.48] m), no Table II triangle admits the Go2's crouched envelope (0.31 x 0.22 m plus
+# margin): an upright box of width w fits an equilateral triangle of edge a only if its height is
+# <= (a - w) sqrt(3) / 2, i.e. a >= ~0.60 m, yet the paper reports triangle success in simulation and
+# a real triangle of edge 0.60 m passed at "high" difficulty. We read l as the centroid-to-vertex
+# distance (the circumradius), so edge = sqrt(3) l: low l 0.42-0.48 -> edge 0.73-0.83 m, medium
+# 0.35-0.42 -> 0.61-0.73 m, high 0.30-0.35 -> 0.52-0.61 m (the real 0.60 m edge tops the high band).
+# Set 1.0 (TriangleProfile(edge_per_l=...), CourseOptions.triangle_edge_per_l) for the literal reading.
+TRIANGLE_EDGE_PER_L = math.sqrt(3.0)
+
 
 def check_range(name: str, value: float, low: float, high: float, *, open_low: bool = False) -> float:
     """Return ``value`` as float, or raise ValueError naming it and the allowed range."""
@@ -82,15 +92,34 @@ def radial_distances(polygon: np.ndarray, center: np.ndarray, angles: np.ndarray
 class TriangleProfile(Profile):
     """Equilateral triangle of edge ``edge`` (m), rotated by ``rotation_deg`` about the tunnel axis.
 
-    At rotation 0 one edge is the flat floor and the apex points up; rotation is about the
-    centroid, then the section is lifted so that the floor below the axis is at v = 0.
+    Give ``edge`` (m, what the geometry uses) or the paper's size ``l`` (m, Tables I/II); the other
+    follows from ``edge = edge_per_l * l`` (default TRIANGLE_EDGE_PER_L = sqrt(3): l is the
+    centroid-to-vertex distance; 1.0 reads l as the edge). At rotation 0 one edge is the flat floor
+    and the apex points up; rotation is about the centroid, then the section is lifted so that the
+    floor below the axis is at v = 0.
     """
 
-    edge: float
+    edge: float | None = None
     rotation_deg: float = 0.0
+    l: float | None = None
+    edge_per_l: float | None = None  # None: TRIANGLE_EDGE_PER_L, or edge / l when both are given
     tunnel_class = "triangle"
 
     def __post_init__(self):
+        if self.edge is None and self.l is None:
+            raise ValueError("TriangleProfile needs edge (m) or l (m, the paper's size); got neither")
+        ratio = self.edge_per_l
+        if ratio is None:
+            both = self.edge is not None and self.l is not None
+            ratio = float(self.edge) / check_range("l", self.l, 0.03, 5.0) if both else TRIANGLE_EDGE_PER_L
+        object.__setattr__(self, "edge_per_l", check_range("edge_per_l", ratio, 0.5, 2.0))
+        if self.edge is None:
+            object.__setattr__(self, "edge", check_range("l", self.l, 0.03, 5.0) * self.edge_per_l)
+        elif self.l is None:
+            object.__setattr__(self, "l", float(self.edge) / self.edge_per_l)
+        elif not math.isclose(self.edge, self.l * self.edge_per_l, rel_tol=1e-9, abs_tol=1e-12):
+            raise ValueError(f"edge={self.edge!r} and l={self.l!r} disagree with edge_per_l={self.edge_per_l!r}: "
+                             "edge must be edge_per_l * l")
         check_range("edge", self.edge, 0.05, 5.0)
         check_range("rotation_deg", self.rotation_deg, -360.0, 720.0)
 
@@ -112,8 +141,8 @@ class TriangleProfile(Profile):
         return np.array([0.0, self._lift()])
 
     def params(self) -> dict:
-        """Return edge (m) and rotation (deg)."""
-        return {"edge": float(self.edge), "rotation_deg": float(self.rotation_deg)}
+        """Return the paper's size l (m), the edge (m) the geometry uses, and rotation (deg)."""
+        return {"l": float(self.l), "edge": float(self.edge), "rotation_deg": float(self.rotation_deg)}
 
 
 @dataclass(frozen=True)

@@ -1,6 +1,7 @@
 """Passability report: per class and band, the Go2 envelope's clearance, plus the cross-section figure.
 
     python -m squid.tunnels.report [--margin 0.01] [--out docs/figures/tunnel_cross_sections.png]
+                                   [--triangle-edge-per-l 1.7320508]   # 1.0: Table II's l read as the edge
 """
 
 from __future__ import annotations
@@ -10,14 +11,19 @@ import itertools
 
 import numpy as np
 
-from .difficulty import BANDS, TABLE_II
+from .difficulty import BANDS, TABLE_II, check_edge_per_l
 from .passability import DEFAULT_MARGIN, GO2_CROUCH_HEIGHT, GO2_CROUCH_WIDTH, passability
-from .profiles import TUNNEL_CLASSES, make_profile
+from .profiles import TRIANGLE_EDGE_PER_L, TUNNEL_CLASSES, make_profile
 
 ROTATION_STEP_DEG = 15.0
 
 
-def band_profiles(tunnel_class: str, band: str) -> list:
+def _extra(tunnel_class: str, edge_per_l: float) -> dict:
+    # The triangle's Table II l becomes an edge through edge_per_l (profiles.TRIANGLE_EDGE_PER_L).
+    return {"edge_per_l": check_edge_per_l(edge_per_l)} if tunnel_class == "triangle" else {}
+
+
+def band_profiles(tunnel_class: str, band: str, edge_per_l: float = TRIANGLE_EDGE_PER_L) -> list:
     """Return the cross-sections at the corners of a Table II band (rotations every 15 deg, both flips)."""
     ranges = dict(TABLE_II[tunnel_class][band])
     axes = {}
@@ -29,39 +35,49 @@ def band_profiles(tunnel_class: str, band: str) -> list:
     if tunnel_class == "half_circle":
         axes["z_normal"] = [1, -1]
     names = list(axes)
-    return [make_profile(tunnel_class, **dict(zip(names, values))) for values in itertools.product(*axes.values())]
+    extra = _extra(tunnel_class, edge_per_l)
+    return [make_profile(tunnel_class, **dict(zip(names, values)), **extra) for values in itertools.product(*axes.values())]
 
 
-def band_passability(tunnel_class: str, band: str, margin: float = DEFAULT_MARGIN) -> dict:
-    """Return the worst and best height clearance (m) over a band and whether a Go2 passes."""
-    fits = [passability(p, margin=margin) for p in band_profiles(tunnel_class, band)]
+def band_passability(tunnel_class: str, band: str, margin: float = DEFAULT_MARGIN,
+                     edge_per_l: float = TRIANGLE_EDGE_PER_L) -> dict:
+    """Return the worst and best height clearance (m) over a band and whether a Go2 passes.
+
+    For the triangle also the edge range (m) the band's l range becomes (``edge_min``, ``edge_max``).
+    """
+    profiles = band_profiles(tunnel_class, band, edge_per_l)
+    fits = [passability(p, margin=margin) for p in profiles]
     clear = np.array([f.height_clearance for f in fits])
     ok = np.array([f.passable for f in fits])
     verdict = "yes" if ok.all() else ("no" if not ok.any() else "partly")
-    return {"class": tunnel_class, "band": band, "clearance_min": float(clear.min()),
-            "clearance_max": float(clear.max()), "passable": verdict}
+    row = {"class": tunnel_class, "band": band, "clearance_min": float(clear.min()),
+           "clearance_max": float(clear.max()), "passable": verdict}
+    if tunnel_class == "triangle":
+        edges = [p.edge for p in profiles]
+        row.update(edge_min=float(min(edges)), edge_max=float(max(edges)))
+    return row
 
 
-def report_rows(margin: float = DEFAULT_MARGIN) -> list[dict]:
+def report_rows(margin: float = DEFAULT_MARGIN, edge_per_l: float = TRIANGLE_EDGE_PER_L) -> list[dict]:
     """Return the passability of every class and band."""
-    return [band_passability(c, b, margin) for c in TUNNEL_CLASSES for b in BANDS]
+    return [band_passability(c, b, margin, edge_per_l) for c in TUNNEL_CLASSES for b in BANDS]
 
 
-def representative_profile(tunnel_class: str, band: str):
+def representative_profile(tunnel_class: str, band: str, edge_per_l: float = TRIANGLE_EDGE_PER_L):
     """Return the cross-section at the middle of a band (rotation at the band's midpoint too)."""
     params = {name: 0.5 * (lo + hi) for name, (lo, hi) in TABLE_II[tunnel_class][band].items()}
     if tunnel_class == "half_circle":
         params["z_normal"] = {"low": 1, "medium": -1, "high": 1}[band]  # show both flips
-    return make_profile(tunnel_class, **params)
+    return make_profile(tunnel_class, **params, **_extra(tunnel_class, edge_per_l))
 
 
-def _plot_course(ax_plan, ax_side, tunnel_class: str) -> None:
+def _plot_course(ax_plan, ax_side, tunnel_class: str, edge_per_l: float = TRIANGLE_EDGE_PER_L) -> None:
     """Draw a training course (d from 0 to d_max) in plan (x, y) and side elevation (s, z)."""
     from matplotlib.patches import Rectangle
 
-    from .course import make_course
+    from .course import CourseOptions, make_course
 
-    course = make_course(tunnel_class, seed=1)
+    course = make_course(tunnel_class, seed=1, options=CourseOptions(triangle_edge_per_l=edge_per_l))
     cl, rings = course.centerline, course.rings
     lateral_extent = np.einsum("mkc,mc->mk", rings - cl.points[:, None], cl.lateral)
     left = cl.points + lateral_extent.max(axis=1)[:, None] * cl.lateral
@@ -83,7 +99,7 @@ def _plot_course(ax_plan, ax_side, tunnel_class: str) -> None:
         ax.tick_params(labelsize=6)
 
 
-def plot_cross_sections(path: str, margin: float = DEFAULT_MARGIN) -> None:
+def plot_cross_sections(path: str, margin: float = DEFAULT_MARGIN, edge_per_l: float = TRIANGLE_EDGE_PER_L) -> None:
     """Write a PNG of the four cross-sections at low/medium/high with the Go2 envelope drawn in."""
     import matplotlib
 
@@ -94,10 +110,10 @@ def plot_cross_sections(path: str, margin: float = DEFAULT_MARGIN) -> None:
     fig = plt.figure(figsize=(13, 11.5))
     grid = fig.add_gridspec(len(TUNNEL_CLASSES), len(BANDS) + 2, width_ratios=[1] * len(BANDS) + [1.2, 1.2])
     for r, cls in enumerate(TUNNEL_CLASSES):
-        _plot_course(fig.add_subplot(grid[r, len(BANDS)]), fig.add_subplot(grid[r, len(BANDS) + 1]), cls)
+        _plot_course(fig.add_subplot(grid[r, len(BANDS)]), fig.add_subplot(grid[r, len(BANDS) + 1]), cls, edge_per_l)
     for (r, cls), (c, band) in itertools.product(enumerate(TUNNEL_CLASSES), enumerate(BANDS)):
         ax = fig.add_subplot(grid[r, c])
-        profile = representative_profile(cls, band)
+        profile = representative_profile(cls, band, edge_per_l)
         poly = profile.polygon()
         fit = passability(profile, margin=margin)
         lo, hi = poly.min(0) - 0.08, poly.max(0) + 0.08
@@ -118,6 +134,7 @@ def plot_cross_sections(path: str, margin: float = DEFAULT_MARGIN) -> None:
         ax.tick_params(labelsize=6)
     fig.suptitle(f"Tunnel cross-sections (Table II band midpoints), Go2 crouched envelope "
                  f"{GO2_CROUCH_WIDTH:.2f} x {GO2_CROUCH_HEIGHT:.2f} m + {margin:.2f} m margin\n"
+                 f"triangle edge = {edge_per_l:.3f} l (Table II's l: centroid to vertex); "
                  "green: fits, red dashed: blocked; units m, v = 0 is the floor datum", fontsize=9)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
@@ -129,13 +146,18 @@ def main(argv=None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--margin", type=float, default=DEFAULT_MARGIN, help="envelope margin (m)")
     parser.add_argument("--out", default="docs/figures/tunnel_cross_sections.png", help="PNG path")
+    parser.add_argument("--triangle-edge-per-l", type=float, default=TRIANGLE_EDGE_PER_L,
+                        help="triangle edge per unit of Table II's l (default sqrt(3); 1.0: l is the edge)")
     args = parser.parse_args(argv)
-    print(f"Go2 crouched envelope {GO2_CROUCH_WIDTH} m wide x {GO2_CROUCH_HEIGHT} m tall, margin {args.margin} m")
+    ratio = args.triangle_edge_per_l
+    print(f"Go2 crouched envelope {GO2_CROUCH_WIDTH} m wide x {GO2_CROUCH_HEIGHT} m tall, margin {args.margin} m; "
+          f"triangle edge = {ratio:.4f} * l")
     print(f"{'class':<12}{'band':<8}{'clearance min..max (m)':>24}  passable")
-    for row in report_rows(args.margin):
+    for row in report_rows(args.margin, ratio):
+        note = f"   (edge {row['edge_min']:.3f}..{row['edge_max']:.3f} m)" if "edge_min" in row else ""
         print(f"{row['class']:<12}{row['band']:<8}{row['clearance_min']:>+11.3f} ..{row['clearance_max']:>+8.3f}     "
-              f"  {row['passable']}")
-    plot_cross_sections(args.out, args.margin)
+              f"  {row['passable']:<7}{note}")
+    plot_cross_sections(args.out, args.margin, ratio)
     print(f"wrote {args.out}")
 
 

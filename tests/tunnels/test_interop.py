@@ -49,6 +49,27 @@ def test_usd_round_trip_grid_and_cli(tmp_path, capsys):
     assert f"{len(make_course('circle', band='high', seed=3, num_blocks=2).mesh.faces)} triangles" in capsys.readouterr().out
 
 
+@pytest.mark.parametrize("edge_per_l", [None, 1.0])
+def test_usd_triangle_metadata_records_l_and_edge(tmp_path, edge_per_l):
+    import json
+
+    from pxr import Usd, UsdGeom
+
+    out = tmp_path / "triangle.usda"
+    args = ["--tunnel", "triangle", "--band", "medium", "--seed", "2", "--num_blocks", "2", "--out", str(out)]
+    export.main(args + ([] if edge_per_l is None else ["--triangle-edge-per-l", str(edge_per_l)]))
+    stage = Usd.Stage.Open(str(out))
+    prim = UsdGeom.Mesh(stage.GetPrimAtPath("/World/course/inner_surface")).GetPrim()
+    blocks = json.loads(prim.GetCustomDataByKey("squid:metadata"))["blocks"]
+    ratio = np.sqrt(3) if edge_per_l is None else edge_per_l
+    for block in blocks:
+        assert 0.35 <= block["l"] <= 0.42
+        assert block["edge"] == pytest.approx(ratio * block["l"])
+    # The mesh is at least as wide as the narrowest triangle is tall in any direction: edge sqrt(3) / 2.
+    width = np.ptp(np.asarray(UsdGeom.Mesh(prim).GetPointsAttr().Get())[:, 1])
+    assert width >= min(b["edge"] for b in blocks) / np.sqrt(3) * 1.5 - 1e-6
+
+
 def test_coacd_import_keeps_the_pathway_hollow(tmp_path):
     # A thick-walled tube 1 m long along z: the pathway is the bore of radius 0.2 m.
     tube = trimesh.creation.annulus(r_min=0.2, r_max=0.3, height=1.0, sections=24)

@@ -43,9 +43,11 @@ def test_triangle_edge_and_rotation(courses, rays, band):
         lift = inradius / math.cos(math.radians(delta))
         _, dist = _section_hits(course, k, lift, angles, rays)
         assert dist.min() == pytest.approx(inradius, rel=0.005)
-        assert dist.max() == pytest.approx(2 * inradius, rel=0.005)  # circumradius l / sqrt(3)
+        assert dist.max() == pytest.approx(2 * inradius, rel=0.005)  # circumradius edge / sqrt(3)
         # Edge from circumradius; rotation from where the vertices are (90 deg + theta, mod 120).
         assert math.sqrt(3) * dist.max() == pytest.approx(edge, rel=0.005)
+        # The paper's l is the centroid-to-vertex distance (edge = sqrt(3) l, docs/TUNNELS.md).
+        assert dist.max() == pytest.approx(block["l"], rel=0.005)
         vertex = math.degrees(angles[np.argmax(dist)])
         assert abs(((vertex - 90 - theta) + 60) % 120 - 60) < 0.5
 
