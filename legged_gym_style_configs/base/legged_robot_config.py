@@ -142,6 +142,8 @@ class LeggedRobotCfg(BaseConfig):
         nconmax = 64  # contacts per world; sized for the worst case (a lying robot), checked every step
         njmax = 256  # constraint rows per world
         overflow_check_interval = 50  # [policy steps] how often the overflow flag is read on the host
+        contact_gap = 0.01  # [m] robot shapes generate contacts within this distance (Newton default 0.1)
+        ground_plane = True  # an infinite plane at z = 0 (tunnel tasks bring their own floors)
         ground_friction = 1.0  # [-]
 
 

@@ -17,3 +17,12 @@ def _lazy_env(module: str, cls: str):
 
 
 task_registry.register("go2_flat", _lazy_env("squid.envs.base.legged_robot", "LeggedRobot"), Go2FlatCfg, Go2FlatCfgPPO)
+
+from legged_gym_style_configs.squid import tunnel_config as _tc  # noqa: E402
+
+_TUNNEL_ENV = _lazy_env("squid.envs.squid.tunnel_robot", "TunnelRobot")
+task_registry.register("squid_triangle", _TUNNEL_ENV, _tc.TriangleCfg, _tc.ppo_cfg("squid_triangle"))
+task_registry.register("squid_circle", _TUNNEL_ENV, _tc.CircleCfg, _tc.ppo_cfg("squid_circle"))
+task_registry.register("squid_half_circle", _TUNNEL_ENV, _tc.HalfCircleCfg, _tc.ppo_cfg("squid_half_circle"))
+task_registry.register("squid_gap", _TUNNEL_ENV, _tc.GapCfg, _tc.ppo_cfg("squid_gap"))
+task_registry.register("squid_mixed", _TUNNEL_ENV, _tc.MixedCfg, _tc.ppo_cfg("squid_mixed"))

@@ -257,7 +257,7 @@ class LeggedRobot(LeggedRewards, VecEnv):
         n, dev, init = self.num_envs, self.device, self.cfg.init_state
         m = mask.unsqueeze(-1)
         q = torch.empty_like(self.joint_q)
-        q[:, 0:3] = self.env_origins + self.base_init_pos
+        q[:, 0:3] = self._spawn_position()
         q[:, 3:7] = self._spawn_rotation()
         noise = (2.0 * torch.rand(n, self.scene.num_dof, device=dev) - 1.0) * init.joint_pos_noise
         q[:, 7:] = torch.clamp(self.default_dof_pos + noise, self.dof_lower, self.dof_upper)
@@ -277,6 +277,10 @@ class LeggedRobot(LeggedRewards, VecEnv):
         for name in self.episode_sums:
             self.episode_sums[name] *= ~mask
         self._resample_commands(mask)
+
+    def _spawn_position(self) -> torch.Tensor:
+        """Return spawn base positions (N, 3) [m]; subclasses place robots inside their course."""
+        return self.env_origins + self.base_init_pos
 
     def _spawn_rotation(self) -> torch.Tensor:
         """Return spawn quaternions (N, 4, xyzw); subclasses align them with their course."""

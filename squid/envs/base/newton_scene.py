@@ -80,8 +80,8 @@ class NewtonScene:
         scene = newton.ModelBuilder(gravity=tuple(float(g) for g in cfg.sim.gravity))
         newton.solvers.SolverMuJoCo.register_custom_attributes(scene)
         scene.replicate(robot, copy_count=num_envs)
-        ground_cfg = newton.ModelBuilder.ShapeConfig(mu=float(cfg.sim.ground_friction))
-        scene.add_ground_plane(cfg=ground_cfg)
+        if cfg.sim.ground_plane:
+            scene.add_ground_plane(cfg=newton.ModelBuilder.ShapeConfig(mu=float(cfg.sim.ground_friction)))
         if add_static_geometry is not None:
             add_static_geometry(scene)
         self.model = scene.finalize(device=self.device)
@@ -125,6 +125,7 @@ class NewtonScene:
         b = newton.ModelBuilder()
         newton.solvers.SolverMuJoCo.register_custom_attributes(b)
         b.default_shape_cfg.mu = float(np.mean(cfg.domain_rand.friction_range))
+        b.default_shape_cfg.gap = float(cfg.sim.contact_gap)
         path = cfg.asset.file.format(SQUID_ROOT_DIR=_root_dir())
         b.add_urdf(
             path,

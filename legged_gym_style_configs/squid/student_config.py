@@ -1,0 +1,89 @@
+"""Config of the depth student and of its multi-teacher DAgger distillation (``squid/scripts/distill.py``).
+
+Plain nested classes as in legged_gym; every field can be overridden with ``train.<path>=value`` on the command
+line. The teachers' own model sizes and observation groups come from their saved run configs, not from here.
+"""
+
+from __future__ import annotations
+
+from legged_gym_style_configs.base.legged_robot_config import BaseConfig
+
+
+class SquidStudentCfg(BaseConfig):
+    """Student sizes, DAgger hyper-parameters, class-balanced buffer, beta schedule and run settings."""
+
+    seed = 1  # each process seeds with seed + rank
+
+    class obs:
+        student_groups = ["student"]  # 1-D groups the student reads (proprioception without base linear velocity)
+        depth_group = "depth"  # (N, 1, 48, 64) depth image [m]
+        class_group = "tunnel_class"  # (N, 1) int64 index into squid.tunnels.TUNNEL_CLASSES
+
+    class student:
+        cnn_channels = [16, 32, 32]
+        cnn_kernel_sizes = [5, 3, 3]  # [px]
+        cnn_strides = [2, 2, 2]  # [px]
+        depth_latent_dim = 64
+        rnn_hidden_dim = 256  # GRU state size
+        rnn_num_layers = 1
+        mlp_hidden_dims = [256, 128]
+        activation = "elu"
+        obs_normalization = True  # empirical normalisation of the proprioception (never of depth)
+        depth_min_range = 0.1  # [m] depth is clipped to [min, max] and mapped to [0, 1] inside the model
+        depth_max_range = 3.0  # [m] match the depth camera's far range
+
+    class depth_augmentation:
+        # applied by the DAgger algorithm to the student's depth before it acts and before the chunk is stored;
+        # turn the env's own augmentation off (or this one) so that depth is not noised twice
+        enabled = True
+        noise = True
+        noise_std = 0.01  # [m]
+        noise_std_quadratic = 0.0  # [1/m]
+        pixel_dropout = True
+        pixel_dropout_prob = 0.01
+        patch_dropout = True
+        patch_dropout_prob = 0.1  # probability that an image gets one dropped rectangle
+        patch_size_min = [2, 2]  # [px] (rows, cols)
+        patch_size_max = [12, 16]  # [px] (rows, cols)
+        dropout_fill = "zero"  # "zero" (0 m, what RealSense reports) or "max"
+        min_range = 0.1  # [m] used by dropout_fill="max"
+        max_range = 3.0  # [m]
+        clip = False  # the student clips and normalises itself
+        normalize = False
+
+    class algorithm:
+        learning_rate = 5.0e-4
+        num_mini_batches = 4  # balanced mini-batches drawn from the buffer per iteration
+        mini_batch_chunks = 256  # chunks per mini-batch (each chunk_length steps)
+        gradient_length = 24  # [steps] truncated-BPTT window (one gradient step per window)
+        burn_in_steps = 0  # [steps] at a chunk start that only warm the GRU up (no loss)
+        max_grad_norm = 1.0
+        loss_type = "mse"  # "mse" or "huber"
+        huber_delta = 1.0
+
+    class buffer:
+        capacity = 8192  # chunks in the aggregated dataset (all classes)
+        chunk_length = 24  # [steps]; runner.num_steps_per_env must be a multiple
+        class_shares = [0.25, 0.25, 0.25, 0.25]  # fixed share per class, in TUNNEL_CLASSES order
+        device = ""  # "" = the learner's device
+
+    class beta:
+        schedule = "exponential"  # "constant", "linear" or "exponential"
+        initial = 1.0  # probability that the teacher's action is executed at iteration 0
+        final = 0.0
+        decay_iterations = 100  # linear: iterations to reach final
+        decay_rate = 0.95  # exponential: factor per iteration
+
+    class runner:
+        num_steps_per_env = 24  # [steps] rollout per iteration
+        max_iterations = 1000
+        save_interval = 50
+        experiment_name = "squid_student"
+        run_name = ""
+        resume = False
+        load_run = -1  # -1 = latest run folder
+        checkpoint = -1  # -1 = latest model_<it>.pt
+        logger = "tensorboard"
+        tunnel_classes = ["triangle", "circle", "half_circle", "gap"]  # classes distilled; one teacher each
+        teachers = []  # teacher checkpoints (distill.py --teachers resolves them and records them here)
+        export_on_finish = True  # TorchScript + ONNX of the student in <run>/exported

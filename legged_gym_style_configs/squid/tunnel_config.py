@@ -1,0 +1,129 @@
+"""SQUID tunnel tasks: one expert config per tunnel class, ``squid_mixed`` (all four) and their PPO configs.
+
+The four expert tasks differ only in ``tunnel.tunnel_classes`` and the experiment name (style: config values,
+not copied files). Reward weights are those of ``go2_flat`` plus the tunnel terms; see docs/TUNNEL_TASKS.md.
+"""
+
+from legged_gym_style_configs.go2.go2_config import Go2FlatCfg, Go2FlatCfgPPO
+
+
+class TunnelRobotCfg(Go2FlatCfg):
+    """Go2 walking through a legged_gym-style grid of procedural tunnel courses."""
+
+    class env(Go2FlatCfg.env):
+        num_envs = 4096
+        episode_length_s = 20.0  # [s] a 3-block course is about 5.6 m: 0.3 m/s is enough to finish
+
+    class tunnel:
+        tunnel_classes = ["circle"]  # columns cycle over these (squid.tunnels.TUNNEL_CLASSES)
+        num_rows = 6  # difficulty levels (curriculum rows), d = d_max * row / (rows - 1)
+        num_cols = 4  # course variants per level
+        num_blocks = 3  # blocks per course, rising difficulty
+        spacing = 1.0  # [m] free space between courses in the grid
+        seed = 0  # grid seed (the courses), separate from the env seed
+        collision = "pieces"  # "pieces": convex wall panels (boxes + hulls); "mesh": the inner triangle mesh
+        contact_gap = 0.01  # [m] contacts are generated within this distance of a wall panel
+        spawn_s = 0.4  # [m] spawn this far into the course, on the centerline
+        spawn_height = 0.34  # [m] base above the floor, lowered where the ceiling is lower
+        exit_margin = 0.3  # [m] the course counts as passed when progress reaches length - exit_margin
+        max_init_level = 1  # envs start on rows 0..max_init_level
+        centerline_points = 160  # resampled points per course for progress and heading
+        max_lateral_error = 1.0  # [m] beyond this from the centerline an env has left its tunnel
+
+    class commands(Go2FlatCfg.commands):
+        resampling_time = 1.0e9  # [s] one forward speed per episode
+        heading_gain = 1.0  # [1/s] yaw rate per rad of heading error to the centerline tangent
+        lateral_gain = 1.0  # [rad/m] heading correction per metre of lateral offset
+
+        class ranges(Go2FlatCfg.commands.ranges):
+            lin_vel_x = [0.3, 0.8]  # [m/s] forward along the course
+            lin_vel_y = [0.0, 0.0]
+            ang_vel_yaw = [-1.0, 1.0]  # [rad/s] clip of the heading controller
+
+    class height_scan:
+        enable = True
+        points_x = [-0.5 + 0.1 * i for i in range(12)]  # [m] base-yaw frame, forward
+        points_y = [-0.4 + 0.1 * i for i in range(9)]  # [m] left
+        max_dist = 1.0  # [m] ray length; misses read -1 m (floor) / +1 m (ceiling)
+        ceiling_layer = False  # the paper's two-layer elevation-map ablation (216 values)
+        offset = 0.3  # [m] added before scaling, legged_gym's measured_heights offset
+
+    class depth:
+        enable = False  # only the student (and play/evaluation of students) needs it
+        width = 64
+        height = 48
+        hfov_deg = 87.0  # [deg] RealSense D435-like; the paper gives none
+        max_range = 3.0  # [m]
+        pitch_down_deg = 10.0  # [deg] tilt towards the floor ahead
+        augment = True
+
+    class termination:
+        max_tilt = 1.2  # [rad] roll or pitch beyond this ends the episode
+        body_force = 200.0  # [N] a base or head contact force above this ends the episode
+        body_names = ["base", "Head"]
+
+    class asset(Go2FlatCfg.asset):
+        terminate_after_contacts_on = ["base", "Head"]  # checked against termination.body_force
+        penalize_contacts_on = ["thigh", "calf", "hip", "Head", "base"]
+
+    class domain_rand(Go2FlatCfg.domain_rand):
+        push_robots = False  # walls already perturb; pushes into a wall are not informative
+
+    class rewards(Go2FlatCfg.rewards):
+        class scales(Go2FlatCfg.rewards.scales):
+            collision = -0.5  # [r_coll] per non-foot shape touching a wall or the floor
+            termination = -5.0
+            feet_air_time = 0.5
+
+        only_positive_rewards = True
+
+    class sim(Go2FlatCfg.sim):
+        ground_plane = False  # the courses carry their own floors
+        nconmax = 96
+        njmax = 384
+
+
+class TriangleCfg(TunnelRobotCfg):
+    class tunnel(TunnelRobotCfg.tunnel):
+        tunnel_classes = ["triangle"]
+
+
+class CircleCfg(TunnelRobotCfg):
+    class tunnel(TunnelRobotCfg.tunnel):
+        tunnel_classes = ["circle"]
+
+
+class HalfCircleCfg(TunnelRobotCfg):
+    class tunnel(TunnelRobotCfg.tunnel):
+        tunnel_classes = ["half_circle"]
+
+
+class GapCfg(TunnelRobotCfg):
+    class tunnel(TunnelRobotCfg.tunnel):
+        tunnel_classes = ["gap"]
+
+
+class MixedCfg(TunnelRobotCfg):
+    """All four classes at once, one class per grid column (class-balanced env assignment)."""
+
+    class tunnel(TunnelRobotCfg.tunnel):
+        tunnel_classes = ["triangle", "circle", "half_circle", "gap"]
+        num_cols = 8
+
+
+class TunnelRobotCfgPPO(Go2FlatCfgPPO):
+    class runner(Go2FlatCfgPPO.runner):
+        experiment_name = "squid_circle"
+        max_iterations = 3000
+        save_interval = 100
+
+
+def ppo_cfg(experiment: str) -> type:
+    """Return a PPO config class whose runner writes to ``logs/<experiment>``."""
+
+    class Cfg(TunnelRobotCfgPPO):
+        class runner(TunnelRobotCfgPPO.runner):
+            experiment_name = experiment
+
+    Cfg.__name__ = f"PPO_{experiment}"
+    return Cfg

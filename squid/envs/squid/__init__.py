@@ -1,0 +1,1 @@
+"""SQUID tunnel tasks: the Go2 inside procedural tunnel courses (terrain, curriculum, metrics, env)."""

@@ -1,0 +1,221 @@
+"""``TunnelRobot``: the Go2 inside procedural tunnel courses, the paper's training task for every class.
+
+Adds to ``LeggedRobot``: the tunnel grid as static geometry, spawning at each course's entry, commands along
+the centreline (forward speed, yaw rate from the heading error), the Warp height scan and depth camera,
+the tunnel terminations, the progress curriculum, and per-class, per-band episode metrics.
+"""
+
+from __future__ import annotations
+
+import torch
+import warp as wp
+
+from squid.envs.base.legged_robot import LeggedRobot
+from squid.envs.base.observations import ObsGroup, ObsTerm
+from squid.envs.sensors import DepthAugmentation, DepthAugmentationCfg, DepthCamera, HeightScanner
+from squid.envs.squid.curriculum import update_levels
+from squid.envs.squid.tunnel_metrics import TunnelMetrics
+from squid.envs.squid.tunnel_terrain import TunnelTerrain
+from squid.utils.math import quat_from_yaw, wrap_to_pi, yaw_from_quat
+
+
+class TunnelRobot(LeggedRobot):
+    """Legged robot traversing tunnel courses; one course cell (row = difficulty, col = variant) per env."""
+
+    def __init__(self, cfg, device: str | None = None):
+        self.device = torch.device(device or cfg.sim.device)
+        self.num_envs = int(cfg.env.num_envs)
+        tc = cfg.tunnel
+        self.terrain = TunnelTerrain(tc, self.device)
+        n = self.num_envs
+        gen = torch.Generator().manual_seed(int(cfg.seed))
+        self.levels = torch.randint(0, int(tc.max_init_level) + 1, (n,), generator=gen).to(self.device)
+        self.cols = (torch.arange(n) % self.terrain.num_cols).to(self.device)  # classes cycle over columns
+        self.progress = torch.zeros(n, device=self.device)  # [m] along the centreline, best of the episode
+        self.curriculum_active = False  # the first resets place robots, they are not episodes
+        super().__init__(cfg, device=str(self.device), scene_geometry=self.terrain.add_to_builder)
+        self.curriculum_active = True
+
+    # ------------------------------------------------------------------------------------------ set-up
+    def _bind_views(self) -> None:
+        """Bind the state views, then the sensors (they read the same body poses)."""
+        super()._bind_views()
+        s, c = self.scene, self.cfg
+        mesh = self.terrain.warp_mesh(s.device)
+        self.height_scanner = None
+        if c.height_scan.enable:
+            layers = ("floor", "ceiling") if c.height_scan.ceiling_layer else ("floor",)
+            self.height_scanner = HeightScanner(
+                mesh, self.num_envs, c.height_scan.points_x, c.height_scan.points_y, device=s.device,
+                max_dist=c.height_scan.max_dist, layers=layers, bodies_per_world=s.bodies_per_world,
+            )
+        self.depth_camera = None
+        if c.depth.enable:
+            d = c.depth
+            self.depth_camera = DepthCamera(
+                mesh, self.num_envs, width=d.width, height=d.height, hfov_deg=d.hfov_deg, max_range=d.max_range,
+                pitch_down_deg=d.pitch_down_deg, device=s.device, bodies_per_world=s.bodies_per_world,
+            )
+            aug = DepthAugmentationCfg(max_range=d.max_range)
+            if not d.augment:
+                aug.noise = aug.pixel_dropout = aug.patch_dropout = False
+            self.depth_augmentation = DepthAugmentation(aug, device=self.device, seed=int(c.seed))
+        self._sensor_mesh = mesh  # the sensors hold only its id: keep the mesh alive
+
+    def _init_buffers(self) -> None:
+        """Add the tunnel buffers: episode collision count, metrics and per-env course geometry."""
+        super()._init_buffers()
+        n = self.num_envs
+        self.collision_count = torch.zeros(n, device=self.device)
+        self.success_buf = torch.zeros(n, dtype=torch.bool, device=self.device)
+        self.termination_reasons["left_tunnel"] = torch.zeros_like(self.reset_buf)
+        self.metrics = TunnelMetrics(self.terrain.class_names, n, self.device)
+        self.metrics.restrict_to(torch.unique(self.terrain.class_index).tolist())
+        self.body_term_shapes = self.terminal_shapes
+
+    def _make_observation_groups(self) -> dict[str, ObsGroup]:
+        """Return ``policy`` (teacher s_t + xi), ``critic``, and ``student`` (no base linear velocity)."""
+        groups = super()._make_observation_groups()
+        sc, ns, noise = self.obs_scales, self.cfg.noise.noise_scales, self.cfg.noise
+        clip = self.cfg.normalization.clip_observations
+        proprio = groups["policy"].terms
+        scan = [ObsTerm("height_scan", lambda: self.height_obs, sc.height_measurements, ns.height_measurements)]
+        privileged = [
+            ObsTerm("friction", lambda: self.friction_coeffs),
+            ObsTerm("added_mass", lambda: self.added_mass),
+            ObsTerm("foot_contact", lambda: self.foot_contact.float()),
+            ObsTerm("clearance", lambda: torch.stack([self.floor_clearance, self.ceiling_clearance], dim=-1)),
+        ]
+        policy = proprio + (scan if self.height_scanner is not None else []) + privileged
+        clean = [ObsTerm(t.name, t.fn, t.scale) for t in policy]
+        extra = [ObsTerm("progress", lambda: (self.progress / self.course_length).unsqueeze(-1))]
+        student = [t for t in proprio if t.name != "base_lin_vel"]
+        return {
+            "policy": ObsGroup(policy, clip, noise.add_noise, noise.noise_level),
+            "critic": ObsGroup(clean + extra, clip, False),
+            "student": ObsGroup(student, clip, noise.add_noise, noise.noise_level),
+        }
+
+    # ------------------------------------------------------------------------------------------ state
+    def _refresh_state(self) -> None:
+        """Add centreline tracking (nearest point, progress, heading) and the ray-cast sensors."""
+        super()._refresh_state()
+        t, rows, cols = self.terrain, self.levels, self.cols
+        pts = t.cl_points[rows, cols]  # (N, M, 3)
+        d2 = torch.sum(torch.square(pts - self.base_pos.unsqueeze(1)), dim=-1)
+        idx = torch.argmin(d2, dim=-1, keepdim=True)
+        self.cl_index = idx.squeeze(-1)
+        self.cl_point = torch.gather(pts, 1, idx.unsqueeze(-1).expand(-1, 1, 3)).squeeze(1)
+        self.cl_tangent = torch.gather(t.cl_tangents[rows, cols], 1, idx.unsqueeze(-1).expand(-1, 1, 3)).squeeze(1)
+        s_here = torch.gather(t.cl_s[rows, cols], 1, idx).squeeze(-1)
+        self.course_length = t.length[rows, cols]
+        self.progress = torch.maximum(self.progress, s_here)
+        floor = torch.gather(t.cl_floor[rows, cols], 1, idx).squeeze(-1)
+        ceiling = torch.gather(t.cl_ceiling[rows, cols], 1, idx).squeeze(-1)
+        self.floor_clearance = self.base_pos[:, 2] - floor
+        self.ceiling_clearance = ceiling - self.base_pos[:, 2]
+        self.base_height = self.floor_clearance
+        offset = self.base_pos - self.cl_point
+        self.lateral_error = torch.linalg.vector_norm(offset[:, :2], dim=-1)
+        if self.height_scanner is not None:
+            self.height_scanner.update(self.scene.state_0.body_q)
+            self.height_obs = torch.clamp(self.height_scanner.heights_torch + self.cfg.height_scan.offset, -1.0, 1.0)
+        if self.depth_camera is not None:
+            self.depth_camera.update(self.scene.state_0.body_q)
+
+    def _post_physics(self) -> None:
+        """Steer along the centreline: yaw rate from the heading error, corrected by the lateral offset."""
+        super()._post_physics()
+        c = self.cfg.commands
+        tangent_yaw = torch.atan2(self.cl_tangent[:, 1], self.cl_tangent[:, 0])
+        left = torch.stack([-torch.sin(tangent_yaw), torch.cos(tangent_yaw)], dim=-1)
+        lateral = torch.sum((self.base_pos[:, :2] - self.cl_point[:, :2]) * left, dim=-1)
+        target = tangent_yaw - torch.atan(c.lateral_gain * lateral)
+        err = wrap_to_pi(target - yaw_from_quat(self.base_quat))
+        lo, hi = c.ranges.ang_vel_yaw
+        self.commands[:, 2] = torch.clamp(c.heading_gain * err, lo, hi)
+        self.collision_count += self._reward_collision()
+
+    def check_termination(self) -> None:
+        """End episodes on success (exit reached), hard base/head contact, tilt, leaving the course, time."""
+        tm = self.cfg.termination
+        force = torch.linalg.vector_norm(self.contact_forces, dim=-1)
+        contact = ((force > tm.body_force) & self.body_term_shapes).any(dim=-1)
+        tilt = self.projected_gravity[:, 2] > -torch.cos(torch.tensor(tm.max_tilt, device=self.device))
+        left = self.lateral_error > self.cfg.tunnel.max_lateral_error
+        self.success_buf = self.progress >= self.course_length - self.cfg.tunnel.exit_margin
+        self.termination_reasons["contact"] = contact
+        self.termination_reasons["orientation"] = tilt
+        self.termination_reasons["left_tunnel"] = left
+        # success ends the episode as a truncation: PPO bootstraps it, so finishing early is never punished
+        self.time_out_buf = (self.episode_length_buf >= self.max_episode_length) | self.success_buf
+        self.reset_buf = contact | tilt | left | self.time_out_buf
+
+    def _reward_termination(self) -> torch.Tensor:
+        """1 for an episode ended by a failure (neither the time limit nor success)."""
+        return (self.reset_buf & ~self.time_out_buf).float()
+
+    # ------------------------------------------------------------------------------------------ resets
+    def reset_idx(self, mask: torch.Tensor) -> None:
+        """Move finished envs along the curriculum, then respawn them at their course entries."""
+        if self.curriculum_active:
+            frac = self.progress / torch.clamp(self.course_length, min=1e-3)
+            new = update_levels(self.levels, self.success_buf, frac, self.terrain.num_rows)
+            self.levels = torch.where(mask, new, self.levels)
+        self.progress = torch.where(mask, torch.zeros_like(self.progress), self.progress)
+        self.collision_count *= ~mask
+        t, s0 = self.terrain, self.cfg.tunnel.spawn_s
+        pts, tang = t.cl_points[self.levels, self.cols], t.cl_tangents[self.levels, self.cols]
+        k = torch.argmin(torch.abs(t.cl_s[self.levels, self.cols] - s0), dim=-1)
+        ar = torch.arange(self.num_envs, device=self.device)
+        self.env_origins = pts[ar, k]
+        self.spawn_tangent = tang[ar, k]
+        room = t.cl_ceiling[self.levels, self.cols][ar, k] - t.cl_floor[self.levels, self.cols][ar, k]
+        self.spawn_height = torch.clamp(room - 0.08, max=self.cfg.tunnel.spawn_height)
+        self.spawn_floor = t.cl_floor[self.levels, self.cols][ar, k]
+        super().reset_idx(mask)
+
+    def _spawn_position(self) -> torch.Tensor:
+        """Return spawn positions on the centreline, ``spawn_height`` above the floor."""
+        pos = self.env_origins.clone()
+        pos[:, 2] = self.spawn_floor + self.spawn_height
+        return pos
+
+    def _spawn_rotation(self) -> torch.Tensor:
+        """Return spawn quaternions facing along the course tangent."""
+        return quat_from_yaw(torch.atan2(self.spawn_tangent[:, 1], self.spawn_tangent[:, 0]))
+
+    # ------------------------------------------------------------------------------------------ outputs
+    def compute_observations(self):
+        """Add the per-env tunnel class and, when enabled, the augmented depth image to the groups."""
+        obs = super().compute_observations()
+        obs["tunnel_class"] = self.tunnel_class.unsqueeze(-1)
+        if self.depth_camera is not None:
+            self.depth_raw = self.depth_camera.depth_torch.unsqueeze(1)
+            obs["depth"] = self.depth_augmentation(self.depth_raw)
+        return obs
+
+    @property
+    def tunnel_class(self) -> torch.Tensor:
+        """Return each env's tunnel class index (N,) into ``squid.tunnels.TUNNEL_CLASSES``."""
+        return self.terrain.class_index[self.levels, self.cols]
+
+    def _episode_extras(self, done: torch.Tensor) -> dict:
+        """Add per-class, per-band success, time, collisions/m, energy/m and distance to the episode log."""
+        extras = super()._episode_extras(done)
+        extras["episode"].update(self.metrics.record(
+            done, success=self.success_buf, time=self.episode_length_buf * self.step_dt, distance=self.progress,
+            collisions=self.collision_count, energy=self.energy_buf, tunnel_class=self.tunnel_class,
+            band=self.terrain.band_index[self.levels, self.cols], level=self.levels.float(),
+        ))
+        return extras
+
+    def get_state(self) -> dict:
+        """Return the curriculum state saved in checkpoints (rows and columns of every env)."""
+        return {"levels": self.levels.cpu(), "cols": self.cols.cpu()}
+
+    def set_state(self, state: dict) -> None:
+        """Restore the curriculum state from a checkpoint when the env count matches."""
+        if state and len(state["levels"]) == self.num_envs:
+            self.levels = state["levels"].to(self.device)
+            self.cols = state["cols"].to(self.device)

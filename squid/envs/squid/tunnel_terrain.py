@@ -1,0 +1,98 @@
+"""The tunnel grid inside the simulator: static collision geometry, the ray-cast mesh and centerline tensors.
+
+One global grid of courses (legged_gym's terrain pattern): every world sees the same static tunnels and each
+robot is spawned in its own course cell. Worlds never collide with each other, so many robots can share a
+course. Physics uses the courses' convex wall panels (boxes where flat, convex hulls elsewhere) or, for the
+comparison, the inner triangle mesh through Newton's collision pipeline; sensing always uses the mesh.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import torch
+import warp as wp
+
+import newton
+from squid.tunnels import TUNNEL_CLASSES, make_grid
+from squid.tunnels.difficulty import BANDS, band_of
+
+
+class TunnelTerrain:
+    """Generate the grid once and expose it to Newton (``add_to_builder``), Warp (``mesh``) and torch."""
+
+    def __init__(self, tcfg, device: torch.device):
+        classes = tuple(tcfg.tunnel_classes)
+        self.grid = make_grid(
+            classes, num_rows=int(tcfg.num_rows), num_cols=int(tcfg.num_cols), num_blocks=int(tcfg.num_blocks),
+            seed=int(tcfg.seed), spacing=float(tcfg.spacing),
+        )
+        self.collision = tcfg.collision
+        self.contact_gap = float(tcfg.contact_gap)
+        if self.collision not in ("pieces", "mesh"):
+            raise ValueError(f"tunnel.collision={self.collision!r}; allowed: 'pieces', 'mesh'")
+        self.num_rows, self.num_cols = self.grid.num_rows, self.grid.num_cols
+        self.device = device
+        self.mesh_trimesh = self.grid.mesh
+        self._build_tensors(int(tcfg.centerline_points))
+
+    def _build_tensors(self, m: int) -> None:
+        """Resample every course's centerline to ``m`` points in grid coordinates, with floor and ceiling."""
+        r, c = self.num_rows, self.num_cols
+        points, tangents, s_all = np.zeros((r, c, m, 3)), np.zeros((r, c, m, 3)), np.zeros((r, c, m))
+        floor, ceiling = np.zeros((r, c, m)), np.zeros((r, c, m))
+        length, band = np.zeros((r, c)), np.zeros((r, c), dtype=np.int64)
+        for i, j, course, origin in self.grid.placed():
+            s = np.linspace(0.0, course.length, m)
+            p, t = course.centerline.sample(s)
+            offset = np.asarray(origin) - np.asarray(course.entry)
+            points[i, j], tangents[i, j], s_all[i, j] = p + offset, t, s
+            floor[i, j] = np.interp(s, course.centerline.s, course.floor_height) + offset[2]
+            ceiling[i, j] = np.interp(s, course.centerline.s, course.ceiling_height) + offset[2]
+            length[i, j] = course.length
+            band[i, j] = BANDS.index(band_of(course.tunnel_class, float(self.grid.difficulty[i, j])))
+        as_t = lambda a, dt=torch.float: torch.tensor(a, dtype=dt, device=self.device)  # noqa: E731
+        self.cl_points, self.cl_tangents, self.cl_s = as_t(points), as_t(tangents), as_t(s_all)
+        self.cl_floor, self.cl_ceiling, self.length = as_t(floor), as_t(ceiling), as_t(length)
+        self.class_index = as_t(self.grid.class_index, torch.long)
+        self.band_index = as_t(band, torch.long)
+        self.difficulty = as_t(self.grid.difficulty)
+
+    def add_to_builder(self, builder: newton.ModelBuilder) -> int:
+        """Add the grid as static global shapes (body -1) to ``builder``; return the number of shapes."""
+        # a small contact gap: Newton's default 0.1 m makes every panel within 10 cm of a robot in a narrow
+        # tunnel a contact (about 1,000 per robot), which overflows the solver buffers and slows it down
+        cfg = newton.ModelBuilder.ShapeConfig(mu=1.0, gap=self.contact_gap)
+        if self.collision == "mesh":
+            mesh = self.mesh_trimesh
+            builder.add_shape_mesh(
+                body=-1, mesh=newton.Mesh(np.asarray(mesh.vertices, np.float32), np.asarray(mesh.faces).ravel(),
+                                          compute_inertia=False, is_solid=False),
+                cfg=cfg, label="tunnel_mesh",
+            )
+            return 1
+        count = 0
+        for _, _, course, origin in self.grid.placed():
+            offset = np.asarray(origin, dtype=float) - np.asarray(course.entry, dtype=float)
+            for piece in course.pieces:
+                if piece.is_box:
+                    xf = wp.transform(tuple(np.asarray(piece.center) + offset), tuple(piece.quat_xyzw))
+                    hx, hy, hz = (float(v) for v in piece.half_extents)
+                    builder.add_shape_box(body=-1, xform=xf, hx=hx, hy=hy, hz=hz, cfg=cfg)
+                else:
+                    hull = piece.to_trimesh()
+                    verts = np.asarray(hull.vertices, dtype=np.float32) + offset.astype(np.float32)
+                    mesh = newton.Mesh(verts, np.asarray(hull.faces).ravel(), compute_inertia=False)
+                    builder.add_shape_convex_hull(body=-1, mesh=mesh, cfg=cfg)
+                count += 1
+        return count
+
+    def warp_mesh(self, device) -> wp.Mesh:
+        """Return the merged inner surface as a ``wp.Mesh`` for the height scan and the depth camera."""
+        v = np.asarray(self.mesh_trimesh.vertices, dtype=np.float32)
+        f = np.asarray(self.mesh_trimesh.faces, dtype=np.int32).ravel()
+        return wp.Mesh(points=wp.array(v, dtype=wp.vec3, device=device), indices=wp.array(f, dtype=int, device=device))
+
+    @property
+    def class_names(self) -> tuple[str, ...]:
+        """Return the tunnel class names indexed by ``class_index``."""
+        return TUNNEL_CLASSES
