@@ -21,15 +21,17 @@ def _sync(device: torch.device) -> None:
         torch.cuda.synchronize(device)
 
 
-def bench(task: str, num_envs: int, device: str, steps: int, ppo_iterations: int) -> dict:
+def bench(task: str, num_envs: int, device: str, steps: int, ppo_iterations: int, overrides=()) -> dict:
     """Return throughput figures for one task and env count."""
     from squid.envs import task_registry
     from squid.utils.runner import SquidOnPolicyRunner
+    from squid.utils.config import apply_overrides
     from squid.utils.training import make_env, ppo_runner_dict
 
     env_cfg, train_cfg = task_registry.get_cfgs(task)
     env_cfg.env.num_envs = num_envs
     env_cfg.sim.device = device
+    apply_overrides(env_cfg, list(overrides), "env")
     t0 = time.perf_counter()
     env, _, _ = make_env(task, env_cfg=env_cfg, train_cfg=train_cfg)
     build_s = time.perf_counter() - t0
@@ -52,7 +54,7 @@ def bench(task: str, num_envs: int, device: str, steps: int, ppo_iterations: int
     it_s = (time.perf_counter() - t0) / ppo_iterations
     n_steps = train_cfg.runner.num_steps_per_env
     return {
-        "task": task, "num_envs": num_envs, "device": device, "build_s": build_s,
+        "task": task + (" " + " ".join(overrides) if overrides else ""), "num_envs": num_envs, "device": device, "build_s": build_s,
         "env_steps_per_s": num_envs / step_s, "physics_steps_per_s": num_envs * env.cfg.control.decimation / step_s,
         "ppo_iteration_s": it_s, "ppo_env_steps_per_s": num_envs * n_steps / it_s,
     }
@@ -66,10 +68,11 @@ def main() -> None:
     p.add_argument("--device", default="cuda:0" if torch.cuda.is_available() else "cpu")
     p.add_argument("--steps", type=int, default=200, help="timed env steps")
     p.add_argument("--ppo_iterations", type=int, default=3, help="timed PPO iterations")
+    p.add_argument("overrides", nargs="*", help="env config overrides, e.g. depth.enable=True tunnel.collision=mesh")
     a = p.parse_args()
-    rows = [bench(a.task, n, a.device, a.steps, a.ppo_iterations) for n in a.num_envs]
+    rows = [bench(a.task, n, a.device, a.steps, a.ppo_iterations, a.overrides) for n in a.num_envs]
     card = torch.cuda.get_device_name(0) if a.device.startswith("cuda") else f"CPU ({os.cpu_count()} cores)"
-    print(f"\n{a.task} on {card}, torch {torch.__version__}\n")
+    print(f"\n{rows[0]['task']} on {card}, torch {torch.__version__}\n")
     print("| envs | env-steps/s | physics steps/s | PPO iteration [s] | PPO env-steps/s (collect+learn) | build [s] |")
     print("|---:|---:|---:|---:|---:|---:|")
     for r in rows:
