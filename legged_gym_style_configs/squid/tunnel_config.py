@@ -17,6 +17,8 @@ class TunnelRobotCfg(Go2FlatCfg):
     class tunnel:
         tunnel_classes = ["circle"]  # columns cycle over these (squid.tunnels.TUNNEL_CLASSES)
         num_rows = 6  # difficulty levels (curriculum rows), d = d_max * row / (rows - 1)
+        bands = []  # evaluation: rows are these Table II bands ("low", "medium", "high") instead of levels
+        curriculum = True  # False keeps every env on the course cell it was assigned (evaluation)
         num_cols = 4  # course variants per level
         num_blocks = 3  # blocks per course, rising difficulty
         spacing = 1.0  # [m] free space between courses in the grid

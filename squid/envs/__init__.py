@@ -26,3 +26,5 @@ task_registry.register("squid_circle", _TUNNEL_ENV, _tc.CircleCfg, _tc.ppo_cfg("
 task_registry.register("squid_half_circle", _TUNNEL_ENV, _tc.HalfCircleCfg, _tc.ppo_cfg("squid_half_circle"))
 task_registry.register("squid_gap", _TUNNEL_ENV, _tc.GapCfg, _tc.ppo_cfg("squid_gap"))
 task_registry.register("squid_mixed", _TUNNEL_ENV, _tc.MixedCfg, _tc.ppo_cfg("squid_mixed"))
+# V-RL baseline: one PPO agent on all four classes with the teacher observation space
+task_registry.register("squid_vrl", _TUNNEL_ENV, _tc.MixedCfg, _tc.ppo_cfg("squid_vrl"))

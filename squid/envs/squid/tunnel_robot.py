@@ -158,7 +158,7 @@ class TunnelRobot(LeggedRobot):
     # ------------------------------------------------------------------------------------------ resets
     def reset_idx(self, mask: torch.Tensor) -> None:
         """Move finished envs along the curriculum, then respawn them at their course entries."""
-        if self.curriculum_active:
+        if self.curriculum_active and self.cfg.tunnel.curriculum:
             frac = self.progress / torch.clamp(self.course_length, min=1e-3)
             new = update_levels(self.levels, self.success_buf, frac, self.terrain.num_rows)
             self.levels = torch.where(mask, new, self.levels)
@@ -209,6 +209,19 @@ class TunnelRobot(LeggedRobot):
             band=self.terrain.band_index[self.levels, self.cols], level=self.levels.float(),
         ))
         return extras
+
+    def assign_courses(self, rows: torch.Tensor, cols: torch.Tensor) -> None:
+        """Put env i on course cell (rows[i], cols[i]) and respawn every env there (evaluation trials)."""
+        if rows.shape != (self.num_envs,) or cols.shape != (self.num_envs,):
+            raise ValueError(f"rows and cols must have shape ({self.num_envs},), got {tuple(rows.shape)}, {tuple(cols.shape)}")
+        if int(rows.max()) >= self.terrain.num_rows or int(cols.max()) >= self.terrain.num_cols:
+            raise ValueError(f"course cell out of range: grid is {self.terrain.num_rows} x {self.terrain.num_cols}")
+        self.levels, self.cols = rows.to(self.device).long(), cols.to(self.device).long()
+        active, self.curriculum_active = self.curriculum_active, False
+        self.reset_idx(torch.ones(self.num_envs, dtype=torch.bool, device=self.device))
+        self.curriculum_active = active
+        self._refresh_state()
+        self.obs_buf = self.compute_observations()
 
     def get_state(self) -> dict:
         """Return the curriculum state saved in checkpoints (rows and columns of every env)."""

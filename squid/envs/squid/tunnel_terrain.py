@@ -22,9 +22,10 @@ class TunnelTerrain:
 
     def __init__(self, tcfg, device: torch.device):
         classes = tuple(tcfg.tunnel_classes)
+        bands = tuple(tcfg.bands) if tcfg.bands else None  # evaluation: rows are Table II bands
         self.grid = make_grid(
             classes, num_rows=int(tcfg.num_rows), num_cols=int(tcfg.num_cols), num_blocks=int(tcfg.num_blocks),
-            seed=int(tcfg.seed), spacing=float(tcfg.spacing),
+            seed=int(tcfg.seed), spacing=float(tcfg.spacing), bands=bands,
         )
         self.collision = tcfg.collision
         self.contact_gap = float(tcfg.contact_gap)
@@ -49,7 +50,10 @@ class TunnelTerrain:
             floor[i, j] = np.interp(s, course.centerline.s, course.floor_height) + offset[2]
             ceiling[i, j] = np.interp(s, course.centerline.s, course.ceiling_height) + offset[2]
             length[i, j] = course.length
-            band[i, j] = BANDS.index(band_of(course.tunnel_class, float(self.grid.difficulty[i, j])))
+            if bands is not None:
+                band[i, j] = BANDS.index(bands[i])
+            else:
+                band[i, j] = BANDS.index(band_of(course.tunnel_class, float(self.grid.difficulty[i, j])))
         as_t = lambda a, dt=torch.float: torch.tensor(a, dtype=dt, device=self.device)  # noqa: E731
         self.cl_points, self.cl_tangents, self.cl_s = as_t(points), as_t(tangents), as_t(s_all)
         self.cl_floor, self.cl_ceiling, self.length = as_t(floor), as_t(ceiling), as_t(length)
