@@ -9,4 +9,6 @@ from squid.utils.helpers import get_args  # noqa: E402
 from squid.utils.training import train  # noqa: E402
 
 if __name__ == "__main__":
-    print(f"[train] run folder: {train(get_args('Train a SQUID task with PPO.'))}")
+    run_dir = train(get_args("Train a SQUID task with PPO."))
+    if run_dir:  # empty on ranks > 0 of a distributed run
+        print(f"[train] run folder: {run_dir}")

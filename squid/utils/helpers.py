@@ -27,14 +27,27 @@ def get_args(description: str, extra: list[tuple] | None = None, argv: list[str]
     p.add_argument("--run_name", default=None)
     p.add_argument("--headless", action="store_true", help="accepted for legged_gym compatibility (always headless)")
     p.add_argument("--device", default=None, help="'cpu' or 'cuda:0' (env, sim and learner)")
+    p.add_argument("--distributed", action="store_true",
+                   help="one process per GPU under torchrun: device cuda:<LOCAL_RANK>, seed + rank, rank-0 logging")
     for args, kwargs in extra or []:
         p.add_argument(*args, **kwargs)
     p.add_argument("overrides", nargs="*", help="config overrides: env.<path>=value or train.<path>=value")
     return p.parse_args(argv)
 
 
+def distributed_rank() -> tuple[int, int, int]:
+    """Return (global rank, local rank, world size) from torchrun's environment (0, 0, 1 when absent)."""
+    return int(os.getenv("RANK", "0")), int(os.getenv("LOCAL_RANK", "0")), int(os.getenv("WORLD_SIZE", "1"))
+
+
 def apply_args(env_cfg, train_cfg, args: argparse.Namespace) -> None:
     """Write CLI flags and ``env.``/``train.`` overrides into the config instances (before anything is built)."""
+    if getattr(args, "distributed", False):
+        rank, local_rank, _ = distributed_rank()
+        if args.device is None or str(args.device).startswith("cuda"):
+            args.device = f"cuda:{local_rank}"  # one GPU per process, as rsl-rl's runner expects
+        base_seed = args.seed if args.seed is not None else env_cfg.seed
+        args.seed = int(base_seed) + rank  # decorrelate the ranks' envs and exploration
     if args.num_envs is not None:
         env_cfg.env.num_envs = args.num_envs
     if args.seed is not None:

@@ -20,7 +20,26 @@ def atomic_torch_save(obj, path: str) -> None:
 
 
 class SquidOnPolicyRunner(OnPolicyRunner):
-    """PPO runner whose checkpoints are written atomically and carry ``env.get_state()`` for resuming."""
+    """PPO runner whose checkpoints are written atomically and carry ``env.get_state()`` for resuming.
+
+    Multi-process training follows torchrun's WORLD_SIZE/RANK/LOCAL_RANK as rsl-rl does (NCCL on CUDA); on the
+    CPU it uses the gloo backend instead, so the distributed path can be tested without GPUs.
+    """
+
+    def _configure_multi_gpu(self) -> None:
+        """Set up torch.distributed: rsl-rl's NCCL path on CUDA, gloo with the same bookkeeping on the CPU."""
+        if str(self.device) != "cpu" or int(os.getenv("WORLD_SIZE", "1")) <= 1:
+            super()._configure_multi_gpu()
+            return
+        self.gpu_world_size = int(os.environ["WORLD_SIZE"])
+        self.is_distributed = True
+        self.gpu_local_rank = int(os.getenv("LOCAL_RANK", "0"))
+        self.gpu_global_rank = int(os.getenv("RANK", "0"))
+        self.cfg["multi_gpu"] = {"global_rank": self.gpu_global_rank, "local_rank": self.gpu_local_rank,
+                                 "world_size": self.gpu_world_size}
+        if not torch.distributed.is_initialized():
+            torch.distributed.init_process_group(backend="gloo", rank=self.gpu_global_rank,
+                                                 world_size=self.gpu_world_size)
 
     def save(self, path: str, infos: dict | None = None) -> None:
         """Save models, optimizer, iteration and env state to ``path`` atomically."""

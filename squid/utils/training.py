@@ -5,7 +5,7 @@ from __future__ import annotations
 import os
 
 from squid.utils.config import class_to_dict
-from squid.utils.helpers import apply_args, find_checkpoint, find_run, new_run_dir, save_run_config
+from squid.utils.helpers import apply_args, distributed_rank, find_checkpoint, find_run, new_run_dir, save_run_config
 
 
 def ppo_runner_dict(train_cfg) -> dict:
@@ -49,12 +49,16 @@ def train(args) -> str:
     if r.resume:
         # legged_gym semantics: load from an earlier run (default: the latest), write into a new run folder
         resume_path = find_checkpoint(find_run(r.experiment_name, r.load_run), r.checkpoint)
-    run_dir = new_run_dir(r.experiment_name, r.run_name)
-    save_run_config(run_dir, args.task, env_cfg, train_cfg)
+    rank = distributed_rank()[0] if getattr(args, "distributed", False) else 0
+    run_dir = None
+    if rank == 0:  # only rank 0 writes the run folder, config, checkpoints and logs
+        run_dir = new_run_dir(r.experiment_name, r.run_name)
+        save_run_config(run_dir, args.task, env_cfg, train_cfg)
     runner = SquidOnPolicyRunner(env, ppo_runner_dict(train_cfg), log_dir=run_dir, device=str(env.device))
     if resume_path is not None:
         runner.load(resume_path)
         print(f"[train] resumed from {resume_path} at iteration {runner.current_learning_iteration}")
-    print(f"[train] task {args.task}: {env.num_envs} envs on {env.device}, logging to {run_dir}")
+    if rank == 0:
+        print(f"[train] task {args.task}: {env.num_envs} envs on {env.device}, logging to {run_dir}")
     runner.learn(num_learning_iterations=int(r.max_iterations), init_at_random_ep_len=True)
-    return os.path.abspath(run_dir)
+    return os.path.abspath(run_dir) if run_dir else ""
