@@ -23,6 +23,7 @@ class TunnelTerrain:
     def __init__(self, tcfg, device: torch.device):
         classes = tuple(tcfg.tunnel_classes)
         bands = tuple(tcfg.bands) if tcfg.bands else None  # evaluation: rows are Table II bands
+        self.bands = bands
         self.grid = make_grid(
             classes, num_rows=int(tcfg.num_rows), num_cols=int(tcfg.num_cols), num_blocks=int(tcfg.num_blocks),
             seed=int(tcfg.seed), spacing=float(tcfg.spacing), bands=bands,
@@ -50,8 +51,8 @@ class TunnelTerrain:
             floor[i, j] = np.interp(s, course.centerline.s, course.floor_height) + offset[2]
             ceiling[i, j] = np.interp(s, course.centerline.s, course.ceiling_height) + offset[2]
             length[i, j] = course.length
-            if bands is not None:
-                band[i, j] = BANDS.index(bands[i])
+            if self.bands is not None:
+                band[i, j] = BANDS.index(self.bands[i])
             else:
                 band[i, j] = BANDS.index(band_of(course.tunnel_class, float(self.grid.difficulty[i, j])))
         as_t = lambda a, dt=torch.float: torch.tensor(a, dtype=dt, device=self.device)  # noqa: E731
