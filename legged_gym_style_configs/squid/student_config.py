@@ -16,7 +16,7 @@ class SquidStudentCfg(BaseConfig):
 
     class obs:
         student_groups = ["student"]  # 1-D groups the student reads (proprioception without base linear velocity)
-        depth_group = "depth"  # (N, 1, 48, 64) depth image [m]
+        depth_group = "depth"  # (N, 1, 48, 64) depth image (TunnelRobot: normalised to [0, 1] over 0.1-3 m)
         class_group = "tunnel_class"  # (N, 1) int64 index into squid.tunnels.TUNNEL_CLASSES
 
     class student:
@@ -29,16 +29,20 @@ class SquidStudentCfg(BaseConfig):
         mlp_hidden_dims = [256, 128]
         activation = "elu"
         obs_normalization = True  # empirical normalisation of the proprioception (never of depth)
-        depth_min_range = 0.1  # [m] depth is clipped to [min, max] and mapped to [0, 1] inside the model
-        depth_max_range = 3.0  # [m] match the depth camera's far range
+        # the model clips its depth input to [min, max] and maps it to [0, 1]; TunnelRobot already gives depth
+        # normalised to [0, 1] (DepthAugmentation, normalize=True), so the defaults are the identity; for an env or
+        # robot driver that gives metres use [0.1, 3.0] (the camera's range) and the export takes metres too
+        depth_min_range = 0.0
+        depth_max_range = 1.0
 
     class depth_augmentation:
-        # applied by the DAgger algorithm to the student's depth before it acts and before the chunk is stored;
-        # turn the env's own augmentation off (or this one) so that depth is not noised twice
-        enabled = True
+        # TunnelRobot augments depth itself, in metres before normalising (env.depth.augment=True, its default):
+        # keep this off there. Turn it on for an env that gives clean depth: the DAgger algorithm then augments
+        # the student's depth before it acts and before the chunk is stored (values in the env's depth unit)
+        enabled = False
         noise = True
-        noise_std = 0.01  # [m]
-        noise_std_quadratic = 0.0  # [1/m]
+        noise_std = 0.0033  # 1 cm of a 3 m normalised range
+        noise_std_quadratic = 0.0
         pixel_dropout = True
         pixel_dropout_prob = 0.01
         patch_dropout = True
@@ -46,8 +50,8 @@ class SquidStudentCfg(BaseConfig):
         patch_size_min = [2, 2]  # [px] (rows, cols)
         patch_size_max = [12, 16]  # [px] (rows, cols)
         dropout_fill = "zero"  # "zero" (0 m, what RealSense reports) or "max"
-        min_range = 0.1  # [m] used by dropout_fill="max"
-        max_range = 3.0  # [m]
+        min_range = 0.0  # used by dropout_fill="max" (the env's depth unit)
+        max_range = 1.0
         clip = False  # the student clips and normalises itself
         normalize = False
 

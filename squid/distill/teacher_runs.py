@@ -1,0 +1,125 @@
+"""Find the expert (teacher) of each tunnel class from run folders, experiment folders or checkpoint files."""
+
+from __future__ import annotations
+
+import glob
+import os
+from dataclasses import dataclass, field
+
+from squid.tunnels import TUNNEL_CLASSES
+from squid.utils.helpers import find_checkpoint, find_run, load_run_config
+
+
+class TeacherError(ValueError):
+    """A teacher is missing, duplicated, unreadable or does not fit the env (the message is one line)."""
+
+
+@dataclass
+class TeacherSpec:
+    """One tunnel-class expert: its class, checkpoint and saved run config."""
+
+    tunnel_class: str
+    checkpoint: str
+    run_dir: str
+    task: str
+    train_cfg: dict = field(repr=False)
+    env_cfg: dict = field(repr=False)
+
+    @property
+    def class_index(self) -> int:
+        """Return the index of the tunnel class in ``squid.tunnels.TUNNEL_CLASSES``."""
+        return TUNNEL_CLASSES.index(self.tunnel_class)
+
+
+def expert_class(config: dict) -> str | None:
+    """Return the single tunnel class of an expert run's config, or None if the run is not a tunnel expert."""
+    classes = ((config.get("env_cfg") or {}).get("tunnel") or {}).get("tunnel_classes")
+    if not isinstance(classes, (list, tuple)) or len(classes) != 1:
+        return None  # no tunnel section (e.g. go2_flat) or several classes (squid_mixed, the student)
+    return str(classes[0])
+
+
+def _expand(patterns: list[str]) -> list[tuple[str, bool]]:
+    """Return (path, named) pairs: globs expanded (named=False), literal paths checked to exist (named=True)."""
+    out = []
+    for pattern in patterns:
+        if glob.has_magic(pattern):
+            out += [(p, False) for p in sorted(glob.glob(pattern))]
+        elif not os.path.exists(pattern):
+            raise TeacherError(f"teacher path '{pattern}' does not exist (missing run folder or checkpoint)")
+        else:
+            out.append((pattern, True))
+    return out
+
+
+def _spec_from(path: str, named: bool, notes: list[str]) -> TeacherSpec | None:
+    """Return the spec of one path, None (with a note) for things that are not teachers, or raise."""
+    if os.path.isfile(path):
+        if not path.endswith(".pt"):
+            notes.append(f"skipped {path}: not a checkpoint")
+            return None
+        run_dir, checkpoint = os.path.dirname(os.path.abspath(path)), os.path.abspath(path)
+    elif os.path.isfile(os.path.join(path, "config.json")):
+        run_dir = os.path.abspath(path)
+        try:
+            checkpoint = find_checkpoint(run_dir)
+        except FileNotFoundError as exc:
+            raise TeacherError(f"teacher run {run_dir} has no checkpoint: {exc}") from None
+    else:  # an experiment folder (logs/<experiment>): its latest run, skipped if it is not a tunnel expert
+        try:
+            run = find_run(os.path.abspath(path))
+        except FileNotFoundError:
+            notes.append(f"skipped {path}: no run folders")
+            return None
+        if not os.path.isfile(os.path.join(run, "config.json")):
+            notes.append(f"skipped {path}: its latest run {run} has no config.json")
+            return None
+        return _spec_from(run, False, notes)
+    try:
+        config = load_run_config(run_dir)
+    except FileNotFoundError as exc:
+        raise TeacherError(f"teacher checkpoint {checkpoint}: {exc}") from None
+    cls = expert_class(config)
+    if cls is None:
+        msg = f"{run_dir} is not a tunnel expert (its env_cfg.tunnel.tunnel_classes is not one class)"
+        if named:
+            raise TeacherError(msg)
+        notes.append(f"skipped {msg}")
+        return None
+    if cls not in TUNNEL_CLASSES:
+        raise TeacherError(f"teacher {run_dir} has unknown tunnel class '{cls}'; known: {', '.join(TUNNEL_CLASSES)}")
+    return TeacherSpec(cls, checkpoint, run_dir, str(config.get("task")), config.get("train_cfg") or {},
+                       config.get("env_cfg") or {})
+
+
+def resolve_teachers(patterns: list[str], tunnel_classes=TUNNEL_CLASSES, verbose: bool = True) -> list[TeacherSpec]:
+    """Return one teacher per tunnel class (in ``tunnel_classes`` order) from paths/globs, or raise TeacherError.
+
+    A path is a checkpoint file ``model_<it>.pt``, a run folder (its latest checkpoint) or an experiment folder
+    (its latest run; skipped with a note when that run is not a tunnel expert, so ``logs/*`` works next to
+    other experiments). A run or checkpoint named directly must be a tunnel expert.
+    """
+    unknown = [c for c in tunnel_classes if c not in TUNNEL_CLASSES]
+    if unknown:
+        raise TeacherError(f"unknown tunnel classes {unknown}; known: {', '.join(TUNNEL_CLASSES)}")
+    notes: list[str] = []
+    by_class: dict[str, TeacherSpec] = {}
+    for path, named in _expand(list(patterns)):
+        spec = _spec_from(path, named, notes)
+        if spec is None:
+            continue
+        if spec.tunnel_class not in tunnel_classes:
+            notes.append(f"skipped {spec.checkpoint}: class '{spec.tunnel_class}' is not distilled")
+            continue
+        old = by_class.get(spec.tunnel_class)
+        if old is not None and os.path.realpath(old.checkpoint) != os.path.realpath(spec.checkpoint):
+            raise TeacherError(f"two teachers claim tunnel class '{spec.tunnel_class}': {old.checkpoint} and {spec.checkpoint}")
+        by_class[spec.tunnel_class] = spec
+    if verbose:
+        for note in notes:
+            print(f"[distill] {note}")
+    missing = [c for c in tunnel_classes if c not in by_class]
+    if missing:
+        found = ", ".join(f"{c}={s.run_dir}" for c, s in by_class.items()) or "none"
+        raise TeacherError(f"no teacher for tunnel class {', '.join(repr(c) for c in missing)} (found: {found})")
+    return [by_class[c] for c in tunnel_classes]

@@ -1,0 +1,15 @@
+"""Distill the four tunnel experts into the depth student: ``python squid/scripts/distill.py --teachers logs/*``."""
+
+import os
+import sys
+
+sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)))))
+
+from squid.distill.teacher_runs import TeacherError  # noqa: E402
+from squid.distill.training import distill, parse_distill_args  # noqa: E402
+
+if __name__ == "__main__":
+    try:
+        print(f"[distill] run folder: {distill(parse_distill_args())}")
+    except TeacherError as exc:  # a missing, duplicated or mismatched teacher: one clear line, no traceback
+        sys.exit(f"[distill] {exc}")

@@ -1,0 +1,60 @@
+"""The DAgger runner: iterations, tensorboard scalars per class, atomic checkpoints, round trip and resume."""
+
+import os
+
+import torch
+from distill_helpers import DummyTunnelEnv, small_cfg
+from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
+
+from squid.distill import resolve_teachers
+from squid.distill.runner import DAggerRunner
+
+
+def make_runner(logs, log_dir, cfg=None):
+    """Return a DAggerRunner on the dummy env with the dummy teachers."""
+    specs = resolve_teachers([os.path.join(logs, "*")], verbose=False)
+    return DAggerRunner(DummyTunnelEnv(), cfg or small_cfg(), specs, log_dir=log_dir)
+
+
+def test_learn_logs_per_class_and_saves(logs, tmp_path):
+    run = str(tmp_path / "run")
+    runner = make_runner(logs, run)
+    runner.learn(2)
+    runner.logger.writer.flush()
+    assert {"model_0.pt", "model_1.pt"} <= set(os.listdir(run))
+    assert not [f for f in os.listdir(run) if ".tmp" in f]
+    events = EventAccumulator(run)
+    events.Reload()
+    tags = set(events.Tags()["scalars"])
+    expected = {"Loss/behavior", "Loss/behavior/circle", "Loss/action_error/gap", "DAgger/beta",
+                "DAgger/buffer_chunks/triangle", "Perf/total_fps", "/tunnel/half_circle/success",
+                "Tunnel/triangle/episode_length", "Train/mean_reward"}
+    assert expected <= tags, expected - tags
+    saved = torch.load(os.path.join(run, "model_1.pt"), weights_only=False)
+    assert saved["iter"] == 1
+    assert [t["tunnel_class"] for t in saved["infos"]["teachers"]] == ["triangle", "circle", "half_circle", "gap"]
+
+
+def test_checkpoint_round_trip_and_resume(logs, tmp_path):
+    first = make_runner(logs, str(tmp_path / "a"))
+    first.learn(1)
+    ckpt = str(tmp_path / "a" / "model_0.pt")
+    second = make_runner(logs, str(tmp_path / "b"))
+    second.load(ckpt)
+    for key, value in first.alg.student.state_dict().items():
+        torch.testing.assert_close(second.alg.student.state_dict()[key], value)
+    opt_a, opt_b = first.alg.optimizer.state_dict(), second.alg.optimizer.state_dict()
+    assert opt_a["param_groups"] == opt_b["param_groups"]
+    torch.testing.assert_close(opt_b["state"][0]["exp_avg"], opt_a["state"][0]["exp_avg"])
+    assert second.current_learning_iteration == 1
+    second.learn(1)  # continues the iteration count
+    assert os.path.isfile(str(tmp_path / "b" / "model_1.pt"))
+    assert second.alg.beta == second.alg.beta_schedule(1)
+
+
+def test_export_on_finish(logs, tmp_path):
+    cfg = small_cfg()
+    cfg.runner.export_on_finish = True
+    runner = make_runner(logs, str(tmp_path / "run"), cfg)
+    runner.learn(1)
+    assert {"student.pt", "student.onnx", "export.json"} <= set(os.listdir(tmp_path / "run" / "exported"))

@@ -1,0 +1,103 @@
+"""Teacher lookup and per-class routing: each sample is labelled by its class's teacher; bad teacher sets refuse."""
+
+import os
+import runpy
+import sys
+
+import pytest
+import torch
+from distill_helpers import NUM_ACTIONS, DummyTunnelEnv, teacher_bias, write_teacher
+
+from squid.distill import MultiTeacher, TeacherError, build_multi_teacher, load_teacher, resolve_teachers
+from squid.tunnels import TUNNEL_CLASSES
+
+REPO = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+
+
+def test_resolve_from_experiment_glob_skips_non_experts(logs):
+    write_teacher(logs, "flat", 0.0, env_cfg={"env": {"num_envs": 4}})  # a non-tunnel experiment (like go2_flat)
+    open(os.path.join(logs, "README.md"), "w").close()
+    specs = resolve_teachers([os.path.join(logs, "*")], verbose=False)
+    assert [s.tunnel_class for s in specs] == list(TUNNEL_CLASSES)
+    assert all(s.checkpoint.endswith("model_10.pt") for s in specs)  # the latest checkpoint
+
+
+def test_resolve_named_checkpoint_and_run(logs):
+    ckpt = os.path.join(logs, "squid_circle", "2026-01-01_00-00-00", "model_5.pt")
+    others = [os.path.join(logs, f"squid_{c}", "2026-01-01_00-00-00") for c in TUNNEL_CLASSES if c != "circle"]
+    specs = resolve_teachers([ckpt, *others, ckpt], verbose=False)  # a path listed twice is one teacher
+    assert specs[1].checkpoint == os.path.abspath(ckpt)
+
+
+def test_missing_class_raises(logs):
+    paths = [os.path.join(logs, f"squid_{c}") for c in TUNNEL_CLASSES if c != "gap"]
+    with pytest.raises(TeacherError, match="no teacher for tunnel class 'gap'"):
+        resolve_teachers(paths, verbose=False)
+
+
+def test_two_teachers_for_one_class_raise(logs):
+    write_teacher(logs, "circle", 99.0, run="2026-02-02_00-00-00")
+    with pytest.raises(TeacherError, match="two teachers claim tunnel class 'circle'"):
+        resolve_teachers([os.path.join(logs, "squid_*", "*")], verbose=False)
+
+
+def test_missing_checkpoint_raises(logs, tmp_path):
+    with pytest.raises(TeacherError, match="does not exist"):
+        resolve_teachers([str(tmp_path / "nowhere" / "model_3.pt")], verbose=False)
+    run = os.path.join(logs, "squid_gap", "2026-01-01_00-00-00")
+    for f in os.listdir(run):
+        if f.endswith(".pt"):
+            os.remove(os.path.join(run, f))
+    with pytest.raises(TeacherError, match="has no checkpoint"):
+        resolve_teachers([run], verbose=False)
+
+
+def test_named_run_that_is_not_an_expert_raises(tmp_path):
+    run = write_teacher(str(tmp_path), "flat", 0.0, env_cfg={"env": {"num_envs": 4}})
+    with pytest.raises(TeacherError, match="not a tunnel expert"):
+        resolve_teachers([run], verbose=False)
+    mixed = write_teacher(str(tmp_path), "mixed", 0.0, env_cfg={"tunnel": {"tunnel_classes": list(TUNNEL_CLASSES)}})
+    with pytest.raises(TeacherError, match="not a tunnel expert"):
+        resolve_teachers([mixed], verbose=False)
+
+
+def test_shape_mismatch_raises(tmp_path):
+    write_teacher(str(tmp_path), "circle", 1.0, policy_dim=11)  # trained on an 11-dim policy group, env gives 10
+    spec = resolve_teachers([str(tmp_path / "squid_circle")], ["circle"], verbose=False)[0]
+    obs = DummyTunnelEnv().get_observations()
+    with pytest.raises(TeacherError, match="observation layout differs"):
+        load_teacher(spec, obs, NUM_ACTIONS, "cpu")
+
+
+def test_routing_gives_each_sample_its_class_teacher(logs):
+    env = DummyTunnelEnv()
+    obs = env.get_observations()
+    obs["tunnel_class"] = torch.tensor([3, 0, 0, 2, 1, 3, 3, 0]).view(-1, 1)  # uneven class counts
+    specs = resolve_teachers([os.path.join(logs, "*")], verbose=False)
+    teacher = build_multi_teacher(specs, obs, NUM_ACTIONS, "cpu")
+    labels = teacher(obs, obs["tunnel_class"])
+    singles = [load_teacher(s, obs, NUM_ACTIONS, "cpu") for s in specs]
+    for i, k in enumerate(obs["tunnel_class"].flatten().tolist()):
+        expected = singles[k](obs[i : i + 1])[0]
+        torch.testing.assert_close(labels[i], expected)
+        assert (labels[i] - teacher_bias(k)).abs().max() < 5.0  # teacher k's action, not another's
+    assert teacher.last_counts.tolist() == [3, 1, 1, 3]
+
+
+def test_routing_rejects_a_class_without_teacher(logs):
+    obs = DummyTunnelEnv().get_observations()
+    specs = resolve_teachers([os.path.join(logs, "*")], ["triangle", "circle", "half_circle"], verbose=False)
+    teacher = build_multi_teacher(specs, obs, NUM_ACTIONS, "cpu")
+    assert isinstance(teacher, MultiTeacher)
+    with pytest.raises(TeacherError, match="gap"):
+        teacher(obs, obs["tunnel_class"])
+
+
+def test_script_refuses_in_one_line(logs, monkeypatch):
+    paths = [os.path.join(logs, f"squid_{c}") for c in TUNNEL_CLASSES if c != "triangle"]
+    monkeypatch.setenv("SQUID_LOGS_DIR", logs)
+    monkeypatch.setattr(sys, "argv", ["distill.py", "--teachers", *paths])
+    with pytest.raises(SystemExit) as exit_info:  # sys.exit(message): Python prints it as one line, exit status 1
+        runpy.run_path(os.path.join(REPO, "squid", "scripts", "distill.py"), run_name="__main__")
+    message = str(exit_info.value.code)
+    assert message.startswith("[distill] no teacher for tunnel class 'triangle'") and "\n" not in message
