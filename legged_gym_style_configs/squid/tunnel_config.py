@@ -23,7 +23,8 @@ class TunnelRobotCfg(Go2FlatCfg):
         num_blocks = 3  # blocks per course, rising difficulty
         spacing = 1.0  # [m] free space between courses in the grid
         seed = 0  # grid seed (the courses), separate from the env seed
-        collision = "pieces"  # "pieces": convex wall panels (boxes + hulls); "mesh": the inner triangle mesh
+        collision = "boxes"  # "boxes": wall panels as boxes (curved ones fitted); "pieces": boxes + exact hulls;
+        # "mesh": the inner triangle mesh through Newton's pipeline (see docs/PERFORMANCE.md for the comparison)
         contact_gap = 0.01  # [m] contacts are generated within this distance of a wall panel
         spawn_s = 0.4  # [m] spawn this far into the course, on the centerline
         spawn_height = 0.34  # [m] base above the floor, lowered where the ceiling is lower

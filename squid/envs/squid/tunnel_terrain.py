@@ -17,6 +17,30 @@ from squid.tunnels import TUNNEL_CLASSES, make_grid
 from squid.tunnels.difficulty import BANDS, band_of
 
 
+def oriented_boxes(vertices: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Return (centers (P, 3), quats xyzw (P, 4), half extents (P, 3)) of boxes fitted to point sets (P, V, 3).
+
+    The axes are the principal directions of each set, so a thin wall panel (8 corners) maps to a box of the
+    panel's thickness that covers it; boxes are Newton's cheapest static collider and add 100x faster than hulls.
+    """
+    mean = vertices.mean(axis=1, keepdims=True)
+    _, _, vt = np.linalg.svd(vertices - mean)  # rows of vt: principal axes, largest spread first
+    rot = np.transpose(vt, (0, 2, 1))  # columns = box axes
+    rot[np.linalg.det(rot) < 0, :, 2] *= -1.0  # right-handed frames
+    local = np.einsum("pvi,pij->pvj", vertices - mean, rot)
+    lo, hi = local.min(axis=1), local.max(axis=1)
+    centers = mean[:, 0] + np.einsum("pij,pj->pi", rot, 0.5 * (lo + hi))
+    half = np.maximum(0.5 * (hi - lo), 1e-4)
+    return centers, _quat_xyzw(rot), half
+
+
+def _quat_xyzw(rot: np.ndarray) -> np.ndarray:
+    """Convert rotation matrices (P, 3, 3) to xyzw quaternions (P, 4)."""
+    from scipy.spatial.transform import Rotation
+
+    return Rotation.from_matrix(rot).as_quat()  # scipy returns x, y, z, w
+
+
 class TunnelTerrain:
     """Generate the grid once and expose it to Newton (``add_to_builder``), Warp (``mesh``) and torch."""
 
@@ -30,8 +54,8 @@ class TunnelTerrain:
         )
         self.collision = tcfg.collision
         self.contact_gap = float(tcfg.contact_gap)
-        if self.collision not in ("pieces", "mesh"):
-            raise ValueError(f"tunnel.collision={self.collision!r}; allowed: 'pieces', 'mesh'")
+        if self.collision not in ("boxes", "pieces", "mesh"):
+            raise ValueError(f"tunnel.collision={self.collision!r}; allowed: 'boxes', 'pieces', 'mesh'")
         self.num_rows, self.num_cols = self.grid.num_rows, self.grid.num_cols
         self.device = device
         self.mesh_trimesh = self.grid.mesh
@@ -75,6 +99,8 @@ class TunnelTerrain:
                 cfg=cfg, label="tunnel_mesh",
             )
             return 1
+        if self.collision == "boxes":
+            return self._add_boxes(builder, cfg)
         count = 0
         for _, _, course, origin in self.grid.placed():
             offset = np.asarray(origin, dtype=float) - np.asarray(course.entry, dtype=float)
@@ -90,6 +116,30 @@ class TunnelTerrain:
                     builder.add_shape_convex_hull(body=-1, mesh=mesh, cfg=cfg)
                 count += 1
         return count
+
+    def _add_boxes(self, builder: newton.ModelBuilder, cfg) -> int:
+        """Add every piece as a box: exact for flat panels, a fitted oriented box for the others."""
+        centers, quats, halves, hulls = [], [], [], []
+        for _, _, course, origin in self.grid.placed():
+            offset = np.asarray(origin, dtype=float) - np.asarray(course.entry, dtype=float)
+            for piece in course.pieces:
+                if piece.is_box:
+                    centers.append(np.asarray(piece.center) + offset)
+                    quats.append(np.asarray(piece.quat_xyzw))
+                    halves.append(np.asarray(piece.half_extents))
+                else:
+                    hulls.append(np.asarray(piece.vertices, dtype=float) + offset)
+        if hulls:
+            by_size: dict[int, list] = {}
+            for h in hulls:
+                by_size.setdefault(len(h), []).append(h)
+            for group in by_size.values():
+                c, q, h = oriented_boxes(np.stack(group))
+                centers.extend(c), quats.extend(q), halves.extend(h)
+        for c, q, h in zip(centers, quats, halves):
+            builder.add_shape_box(body=-1, xform=wp.transform(tuple(map(float, c)), tuple(map(float, q))),
+                                  hx=float(h[0]), hy=float(h[1]), hz=float(h[2]), cfg=cfg)
+        return len(centers)
 
     def warp_mesh(self, device) -> wp.Mesh:
         """Return the merged inner surface as a ``wp.Mesh`` for the height scan and the depth camera."""
