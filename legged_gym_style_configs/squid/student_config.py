@@ -66,7 +66,9 @@ class SquidStudentCfg(BaseConfig):
         huber_delta = 1.0
 
     class buffer:
-        capacity = 8192  # chunks in the aggregated dataset (all classes)
+        # chunks in the aggregated dataset (all classes); a 24-step chunk of 48x64 float16 depth is ~150 kB, so
+        # 32768 chunks are ~5 GB: the last 8 iterations of 4096 envs
+        capacity = 32768
         chunk_length = 24  # [steps]; runner.num_steps_per_env must be a multiple
         class_shares = [0.25, 0.25, 0.25, 0.25]  # fixed share per class, in TUNNEL_CLASSES order
         device = ""  # "" = the learner's device
