@@ -1,0 +1,128 @@
+"""CLI flags and overrides (get_args / apply_args), run folders, saved configs and checkpoint lookup."""
+
+from __future__ import annotations
+
+import os
+
+import pytest
+
+from legged_gym_style_configs.go2.go2_config import Go2FlatCfg, Go2FlatCfgPPO
+from squid.utils.config import class_to_dict
+from squid.utils.helpers import (apply_args, find_checkpoint, find_run, get_args, load_run_config, new_run_dir,
+                                 save_run_config)
+
+
+@pytest.fixture
+def logs(tmp_path, monkeypatch):
+    monkeypatch.setenv("SQUID_LOGS_DIR", str(tmp_path))
+    return tmp_path
+
+
+def test_flags_and_overrides_land_in_the_configs():
+    args = get_args("t", argv=[
+        "--task=go2_flat", "--num_envs", "16", "--seed", "7", "--device", "cpu", "--max_iterations", "3",
+        "--experiment_name", "exp", "--run_name", "r1", "--resume", "--load_run", "runA", "--checkpoint", "50",
+        "--headless", "env.sim.dt=0.0025", "env.rewards.scales.torques=-0.001",
+        "env.control.stiffness.joint=25.0", "train.runner.save_interval=7", "train.algorithm.learning_rate=3e-4",
+        "train.policy.actor_hidden_dims=[64, 64]",
+    ])
+    env_cfg, train_cfg = Go2FlatCfg(), Go2FlatCfgPPO()
+    try:
+        apply_args(env_cfg, train_cfg, args)
+        assert env_cfg.env.num_envs == 16
+        assert env_cfg.seed == 7 and train_cfg.seed == 7
+        assert env_cfg.sim.device == "cpu"
+        r = train_cfg.runner
+        assert (r.max_iterations, r.experiment_name, r.run_name) == (3, "exp", "r1")
+        assert (r.resume, r.load_run, r.checkpoint) == (True, "runA", 50)
+        assert env_cfg.sim.dt == 0.0025 and env_cfg.rewards.scales.torques == -0.001
+        assert env_cfg.control.stiffness["joint"] == 25.0
+        assert r.save_interval == 7 and train_cfg.algorithm.learning_rate == 3e-4
+        assert train_cfg.policy.actor_hidden_dims == [64, 64]
+    finally:
+        Go2FlatCfg.control.stiffness["joint"] = 20.0  # dict overrides write through to the class (see test_config)
+
+
+def test_without_flags_the_task_defaults_stay():
+    args = get_args("t", argv=[])
+    env_cfg, train_cfg = Go2FlatCfg(), Go2FlatCfgPPO()
+    before = (class_to_dict(env_cfg), class_to_dict(train_cfg))
+    apply_args(env_cfg, train_cfg, args)
+    assert (class_to_dict(env_cfg), class_to_dict(train_cfg)) == before
+    assert args.task == "go2_flat" and train_cfg.runner.resume is False
+
+
+@pytest.mark.parametrize("override, key", [("env.env.num_env=4", "env.num_env"),
+                                           ("train.runner.max_iteration=4", "runner.max_iteration"),
+                                           ("env.sim.solver.iterations=3", "sim.solver.iterations")])
+def test_unknown_override_keys_raise_keyerror_naming_the_key(override, key):
+    args = get_args("t", argv=[override])
+    with pytest.raises(KeyError, match=key.replace(".", r"\.")):
+        apply_args(Go2FlatCfg(), Go2FlatCfgPPO(), args)
+
+
+def test_overrides_without_env_or_train_prefix_are_rejected():
+    args = get_args("t", argv=["sim.dt=0.01"])
+    with pytest.raises(ValueError, match="sim.dt=0.01"):
+        apply_args(Go2FlatCfg(), Go2FlatCfgPPO(), args)
+
+
+# ------------------------------------------------------------------------------------------------ run folders
+def test_logs_root_follows_the_environment_variable(logs):
+    run = new_run_dir("exp", "tag")
+    assert os.path.isdir(run)
+    assert os.path.dirname(run) == os.path.join(str(logs), "exp")
+    assert os.path.basename(run).endswith("_tag")
+
+
+def test_new_run_dir_is_fresh_even_within_the_same_second(logs):
+    first = new_run_dir("exp")
+    second = new_run_dir("exp")
+    assert first != second, f"two runs started in the same second share the folder {first}"
+
+
+def test_find_run_latest_by_name_and_errors_that_name_what_exists(logs):
+    with pytest.raises(FileNotFoundError, match="no runs of experiment 'exp'"):
+        find_run("exp")
+    for name in ("2026-01-01_00-00-00", "2026-01-02_00-00-00_b"):
+        os.makedirs(logs / "exp" / name)
+    (logs / "exp" / "notes.txt").write_text("not a run")
+    assert find_run("exp") == str(logs / "exp" / "2026-01-02_00-00-00_b")
+    assert find_run("exp", "-1") == str(logs / "exp" / "2026-01-02_00-00-00_b")
+    assert find_run("exp", "2026-01-01_00-00-00") == str(logs / "exp" / "2026-01-01_00-00-00")
+    assert find_run("exp", str(logs / "exp" / "2026-01-01_00-00-00")) == str(logs / "exp" / "2026-01-01_00-00-00")
+    with pytest.raises(FileNotFoundError) as err:
+        find_run("exp", "2025-12-31")
+    msg = str(err.value)
+    assert "2025-12-31" in msg and "2026-01-01_00-00-00" in msg and "2026-01-02_00-00-00_b" in msg
+    assert "notes.txt" not in msg
+
+
+def test_find_checkpoint_takes_the_highest_iteration_numerically(tmp_path):
+    run = tmp_path / "run"
+    run.mkdir()
+    with pytest.raises(FileNotFoundError, match="no model_<it>.pt"):
+        find_checkpoint(str(run))
+    for it in (0, 50, 100, 9):  # '9' sorts after '100' as text
+        (run / f"model_{it}.pt").write_bytes(b"x")
+    (run / "model_best.pt").write_bytes(b"x")
+    (run / "model_200.pt.tmp123").write_bytes(b"x")  # an unfinished atomic save is not a checkpoint
+    assert find_checkpoint(str(run)) == str(run / "model_100.pt")
+    assert find_checkpoint(str(run), 9) == str(run / "model_9.pt")
+    with pytest.raises(FileNotFoundError) as err:
+        find_checkpoint(str(run), 75)
+    assert "model_75.pt" in str(err.value) and "[0, 9, 50, 100]" in str(err.value)
+
+
+def test_run_config_round_trip(tmp_path):
+    env_cfg, train_cfg = Go2FlatCfg(), Go2FlatCfgPPO()
+    env_cfg.env.num_envs = 5
+    path = save_run_config(str(tmp_path), "go2_flat", env_cfg, train_cfg)
+    assert path == str(tmp_path / "config.json")
+    assert sorted(os.listdir(tmp_path)) == ["config.json"]  # no temporary file left
+    saved = load_run_config(str(tmp_path))
+    assert saved["task"] == "go2_flat"
+    assert saved["env_cfg"]["env"]["num_envs"] == 5
+    assert saved["env_cfg"] == class_to_dict(env_cfg) and saved["train_cfg"] == class_to_dict(train_cfg)
+    with pytest.raises(FileNotFoundError, match="config.json"):
+        load_run_config(str(tmp_path / "elsewhere"))

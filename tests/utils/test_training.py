@@ -1,0 +1,199 @@
+"""PPO on the env through rsl-rl 5.5.1: the runner dict, 2 learning iterations, atomic checkpoints, resume,
+and ``squid/scripts/train.py`` end to end in a subprocess with ``SQUID_LOGS_DIR`` moved to a temporary folder.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+import torch
+
+from legged_gym_style_configs.go2.go2_config import Go2FlatCfgPPO
+from squid.utils import runner as runner_module
+from squid.utils.runner import SquidOnPolicyRunner
+from squid.utils.training import ppo_runner_dict
+
+REPO = Path(__file__).resolve().parents[2]
+TRAIN_PY = REPO / "squid" / "scripts" / "train.py"
+
+
+def _make_runner(env, log_dir=None):
+    return SquidOnPolicyRunner(env, ppo_runner_dict(Go2FlatCfgPPO()), log_dir=log_dir, device="cpu")
+
+
+def _linear_shapes(module):
+    return [tuple(m.weight.shape) for m in module.modules() if isinstance(m, torch.nn.Linear)]
+
+
+def test_runner_dict_follows_the_ppo_config():
+    d = ppo_runner_dict(Go2FlatCfgPPO())
+    assert d["num_steps_per_env"] == 24 and d["save_interval"] == 50
+    assert d["obs_groups"] == {"actor": ["policy"], "critic": ["critic"]}
+    assert d["algorithm"]["class_name"] == "PPO"
+    assert d["algorithm"]["learning_rate"] == 1.0e-3 and d["algorithm"]["gamma"] == 0.99
+    assert d["algorithm"]["num_learning_epochs"] == 5 and d["algorithm"]["desired_kl"] == 0.01
+    for model in ("actor", "critic"):
+        assert d[model]["class_name"] == "MLPModel"
+        assert d[model]["hidden_dims"] == [512, 256, 128] and d[model]["activation"] == "tanh"
+    assert d["actor"]["distribution_cfg"]["init_std"] == 1.0
+    assert "distribution_cfg" not in d["critic"]
+    json.dumps(d)
+
+
+def test_rsl_rl_runs_two_iterations_and_saves(env, tmp_path):
+    runner = _make_runner(env, str(tmp_path))
+    # tanh MLPs of the paper, sized from the env's observation groups: policy 48 -> 12 actions, critic 55 -> 1
+    assert _linear_shapes(runner.alg.actor)[0] == (512, 48) and _linear_shapes(runner.alg.actor)[-1] == (12, 128)
+    assert _linear_shapes(runner.alg.critic)[0] == (512, 55) and _linear_shapes(runner.alg.critic)[-1] == (1, 128)
+    assert any(isinstance(m, torch.nn.Tanh) for m in runner.alg.actor.modules())
+    before = {k: v.clone() for k, v in runner.alg.actor.state_dict().items()}
+    steps_before = env.common_step_counter
+    runner.learn(num_learning_iterations=2)
+    assert env.common_step_counter - steps_before == 2 * 24
+    assert runner.current_learning_iteration == 1
+    after = runner.alg.actor.state_dict()
+    assert any(not torch.equal(before[k], after[k]) for k in before), "two PPO updates changed no weight"
+    assert all(torch.isfinite(v).all() for v in after.values())
+    names = sorted(p.name for p in tmp_path.iterdir() if p.suffix == ".pt")
+    assert names == ["model_0.pt", "model_1.pt"]
+    assert torch.load(tmp_path / "model_1.pt", weights_only=False)["iter"] == 1
+    assert not [p for p in tmp_path.iterdir() if ".tmp" in p.name]
+
+
+def _small_runner_dict():
+    """The Go2 runner dict with a short rollout and one epoch: enough to move weights and optimizer state."""
+    train_cfg = Go2FlatCfgPPO()
+    train_cfg.runner.num_steps_per_env = 4
+    train_cfg.algorithm.num_learning_epochs = 1
+    train_cfg.algorithm.num_mini_batches = 1
+    return ppo_runner_dict(train_cfg)
+
+
+@pytest.fixture(scope="module")
+def trained(go2_env):
+    """A runner after one (short) PPO iteration, its iteration counter set to 7; shared by the checkpoint tests."""
+    with torch.inference_mode():
+        go2_env.reset_idx(torch.ones(go2_env.num_envs, dtype=torch.bool))
+    runner = SquidOnPolicyRunner(go2_env, _small_runner_dict(), log_dir=None, device="cpu")
+    runner.learn(num_learning_iterations=1)  # no log dir: nothing is written, weights and optimizer move
+    runner.current_learning_iteration = 7
+    return runner
+
+
+def test_checkpoint_restores_iteration_weights_and_optimizer(trained, env, tmp_path):
+    a = trained
+    path = str(tmp_path / "model_7.pt")
+    a.save(path)
+    assert sorted(os.listdir(tmp_path)) == ["model_7.pt"]  # atomic: no temporary file left behind
+    b = SquidOnPolicyRunner(env, _small_runner_dict(), log_dir=None, device="cpu")
+    assert b.current_learning_iteration == 0
+    assert any(not torch.equal(v, a.alg.actor.state_dict()[k]) for k, v in b.alg.actor.state_dict().items())
+    b.load(path)
+    assert b.current_learning_iteration == 7
+    for model in ("actor", "critic"):
+        sa, sb = getattr(a.alg, model).state_dict(), getattr(b.alg, model).state_dict()
+        assert sa.keys() == sb.keys()
+        for k in sa:
+            assert torch.equal(sa[k], sb[k]), f"{model}.{k}"
+    oa, ob = a.alg.optimizer.state_dict(), b.alg.optimizer.state_dict()
+    assert oa["param_groups"] == ob["param_groups"]
+    for k in oa["state"]:
+        for name, value in oa["state"][k].items():
+            assert torch.equal(value, ob["state"][k][name]), (k, name)
+    obs = env.get_observations()
+    torch.testing.assert_close(a.get_inference_policy()(obs), b.get_inference_policy()(obs), rtol=0, atol=0)
+
+
+def test_a_failing_save_leaves_the_previous_checkpoint_intact(trained, tmp_path, monkeypatch):
+    a = trained
+    path = tmp_path / "model_7.pt"
+    a.save(str(path))
+    old = path.read_bytes()
+
+    def broken_save(obj, f, *args, **kwargs):
+        with open(f, "wb") as fh:  # a disk that fills up half-way through the write
+            fh.write(b"partial")
+        raise OSError("No space left on device")
+
+    monkeypatch.setattr(torch, "save", broken_save)
+    monkeypatch.setattr(a, "current_learning_iteration", 8)
+    with pytest.raises(OSError, match="No space"):
+        a.save(str(path))
+    assert path.read_bytes() == old
+    assert sorted(os.listdir(tmp_path)) == ["model_7.pt"]
+    monkeypatch.undo()
+    assert torch.load(path, weights_only=False)["iter"] == 7
+    runner_module.atomic_torch_save({"x": 1}, str(path))  # and a working save still replaces it
+    assert torch.load(path, weights_only=False) == {"x": 1}
+
+
+def test_train_resume_without_runs_names_the_experiment(tmp_path, monkeypatch):
+    """train(): the resume lookup fails with a FileNotFoundError naming the experiment and the logs root."""
+    from squid.utils import training
+    from squid.utils.helpers import get_args
+
+    monkeypatch.setenv("SQUID_LOGS_DIR", str(tmp_path))
+
+    def fake_make_env(task, args=None, env_cfg=None, train_cfg=None):  # skip the 10 s env build
+        from squid.envs import task_registry
+        from squid.utils.helpers import apply_args
+
+        e, t = task_registry.get_cfgs(task)
+        apply_args(e, t, args)
+        return object(), e, t
+
+    monkeypatch.setattr(training, "make_env", fake_make_env)
+    with pytest.raises(FileNotFoundError) as err:
+        training.train(get_args("t", argv=["--resume", "--experiment_name", "nothing_here"]))
+    assert "nothing_here" in str(err.value) and str(tmp_path) in str(err.value)
+    assert not (tmp_path / "nothing_here").exists() or not any((tmp_path / "nothing_here").iterdir())
+
+
+# ------------------------------------------------------------------------------------------------ train.py
+def _train_py(logs: Path, *argv: str, timeout: int = 240) -> subprocess.CompletedProcess:
+    env = {**os.environ, "SQUID_LOGS_DIR": str(logs)}
+    return subprocess.run([sys.executable, str(TRAIN_PY), *argv], cwd=str(REPO), env=env, capture_output=True,
+                          text=True, timeout=timeout)
+
+
+def test_train_py_with_an_unknown_task_names_the_registered_ones(tmp_path):
+    proc = _train_py(tmp_path, "--task=go2_flatt", "--device", "cpu", timeout=120)
+    assert proc.returncode != 0
+    last = [line for line in proc.stderr.splitlines() if line.strip()][-1]
+    assert "go2_flatt" in last and "go2_flat" in last.replace("go2_flatt", ""), proc.stderr[-2000:]
+    assert not any(tmp_path.iterdir()), "a failed start must not leave run folders behind"
+
+
+def test_train_py_trains_saves_config_and_checkpoints_then_resumes(tmp_path):
+    flags = ("--task=go2_flat", "--num_envs", "4", "--device", "cpu", "--max_iterations", "2")
+    first = _train_py(tmp_path, *flags)
+    assert first.returncode == 0, first.stdout[-3000:] + first.stderr[-3000:]
+    runs = sorted((tmp_path / "go2_flat").iterdir())
+    assert len(runs) == 1
+    run1 = runs[0]
+    cfg = json.loads((run1 / "config.json").read_text())
+    assert cfg["task"] == "go2_flat"
+    assert cfg["env_cfg"]["env"]["num_envs"] == 4 and cfg["env_cfg"]["sim"]["device"] == "cpu"
+    assert cfg["env_cfg"]["control"]["stiffness"] == {"joint": 20.0}
+    assert cfg["train_cfg"]["runner"]["max_iterations"] == 2
+    assert (run1 / "model_1.pt").is_file()
+    assert torch.load(run1 / "model_1.pt", weights_only=False)["iter"] == 1
+    assert str(run1) in first.stdout
+
+    second = _train_py(tmp_path, *flags, "--resume")
+    assert second.returncode == 0, second.stdout[-3000:] + second.stderr[-3000:]
+    runs = sorted((tmp_path / "go2_flat").iterdir())
+    assert len(runs) == 2 and runs[0] == run1, "a resumed run writes into a new run folder"
+    run2 = runs[1]
+    assert str(run1 / "model_1.pt") in second.stdout  # resumed from the latest checkpoint of the latest run
+    its = sorted(int(p.stem.split("_")[1]) for p in run2.glob("model_*.pt"))
+    assert its and max(its) > 1, f"checkpoints of the resumed run: {its}"
+    resumed = torch.load(run2 / f"model_{max(its)}.pt", weights_only=False)
+    assert resumed["iter"] == max(its)
+    assert json.loads((run2 / "config.json").read_text())["train_cfg"]["runner"]["resume"] is True
+    assert not list(tmp_path.rglob("*.tmp*"))
