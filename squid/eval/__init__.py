@@ -1,0 +1,1 @@
+"""Evaluation with the paper's protocol: metrics, intervals, trial layout, policy kinds and reports."""

@@ -1,0 +1,84 @@
+"""Evaluate policies with the paper's protocol and write docs/results/<name>/: the logic behind scripts/evaluate.py."""
+
+from __future__ import annotations
+
+import argparse
+import os
+import platform
+import time
+
+from squid import SQUID_ROOT_DIR
+from squid.tunnels import BANDS, TUNNEL_CLASSES
+
+ABLATION_SWITCHES = {  # how each Table IV ablation run is made; evaluation treats them as any other policy
+    "two_layer_map": "train.py --task=squid_<class> env.height_scan.ceiling_layer=True (216-value floor+ceiling scan)",
+    "no_procedural_generation": "train.py --task=squid_<class> env.tunnel.num_cols=1 env.tunnel.seed=<fixed> "
+                                "(one fixed course per difficulty row)",
+    "single_teacher": "distill.py --teachers logs/squid_circle/<run> (the circle expert labels every class)",
+}
+
+
+def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
+    """Parse the evaluation flags and ``env.<path>=value`` overrides."""
+    p = argparse.ArgumentParser(description="Evaluate SQUID policies: success, time, collisions, energy per class x band.")
+    p.add_argument("--policies", nargs="+", default=[], help="[label=][kind:]<run folder or model_<it>.pt> ...")
+    p.add_argument("--ablations", nargs="*", default=[], help="ablation runs, same syntax; compared with the first policy")
+    p.add_argument("--classes", nargs="+", default=["all"], help=f"'all' or some of {', '.join(TUNNEL_CLASSES)}")
+    p.add_argument("--bands", nargs="+", default=list(BANDS), choices=list(BANDS))
+    p.add_argument("--trials", type=int, default=50, help="trials per class x band (parallel envs)")
+    p.add_argument("--seed", type=int, default=0, help="tunnel grid, env and trial seed")
+    p.add_argument("--variants", type=int, default=10, help="course variants per band (grid columns), at most --trials")
+    p.add_argument("--num_blocks", type=int, default=3, help="blocks (segments) per course")
+    p.add_argument("--num_envs_max", type=int, default=None, help="split a class's trials over env builds beyond this")
+    p.add_argument("--max_steps", type=int, default=None, help="policy steps per env build (default: episode length + 1)")
+    p.add_argument("--checkpoint", type=int, default=None, help="model_<it>.pt of run folders (default: latest)")
+    p.add_argument("--device", default="cpu", help="'cpu' or 'cuda:0'")
+    p.add_argument("--name", default=None, help="results folder docs/results/<name> (default: a timestamp)")
+    p.add_argument("--out_root", default=os.path.join(SQUID_ROOT_DIR, "docs", "results"))
+    p.add_argument("overrides", nargs="*", help="env.<path>=value applied to every evaluation env")
+    args = p.parse_args(argv)
+    if not args.policies and not args.ablations:
+        p.error("give at least one policy (--policies)")
+    bad = [o for o in args.overrides if not o.startswith("env.")]
+    if bad:
+        p.error(f"overrides must start with 'env.': {bad}")
+    classes = list(TUNNEL_CLASSES) if args.classes == ["all"] else args.classes
+    unknown = [c for c in classes if c not in TUNNEL_CLASSES]
+    if unknown:
+        p.error(f"unknown classes {unknown}; allowed: all, {', '.join(TUNNEL_CLASSES)}")
+    args.classes = classes
+    return args
+
+
+def evaluate(args, on_env=None) -> dict[str, str]:
+    """Run every policy on every class x band as ``args`` say, write the report, and return its paths."""
+    from squid.eval.policies import load_policy_run
+    from squid.eval.protocol import Protocol, run_class
+    from squid.eval.report import concat, write_report
+
+    runs = [load_policy_run(p, args.checkpoint) for p in args.policies]
+    ablations = [load_policy_run(p, args.checkpoint) for p in args.ablations]
+    labels = [r.label for r in runs + ablations]
+    if len(set(labels)) != len(labels):
+        raise ValueError(f"policy labels must be unique, got {labels}: name them with label=<path>")
+    protocol = Protocol(classes=args.classes, bands=list(args.bands), trials=args.trials, seed=args.seed,
+                        max_variants=args.variants, num_blocks=args.num_blocks, max_steps=args.max_steps,
+                        num_envs_max=args.num_envs_max, device=args.device, overrides=list(args.overrides))
+    t0, parts = time.time(), []
+    for run in runs + ablations:
+        for cls in protocol.classes:
+            t1 = time.time()
+            parts.append(run_class(run, cls, protocol, on_env=on_env))
+            print(f"[evaluate] {run.label} ({run.kind}) on {cls}: {time.time() - t1:.1f} s")
+    name = args.name or time.strftime("%Y-%m-%d_%H-%M-%S")
+    meta = {"name": name, "policies": ", ".join(f"{r.label} ({r.kind}: {r.checkpoint})" for r in runs),
+            "ablations": ", ".join(f"{r.label} ({r.kind}: {r.checkpoint})" for r in ablations) or "none",
+            "classes": ", ".join(protocol.classes), "bands": ", ".join(protocol.bands),
+            "trials per cell": protocol.trials, "course variants per band": min(protocol.trials, protocol.max_variants),
+            "blocks per course": protocol.num_blocks, "seed": protocol.seed, "device": protocol.device,
+            "overrides": " ".join(protocol.overrides) or "none", "wall time [s]": round(time.time() - t0, 1),
+            "host": platform.node()}
+    paths = write_report(os.path.join(args.out_root, name), concat(parts), meta, [r.label for r in ablations], args.seed)
+    for k, v in paths.items():
+        print(f"[evaluate] {k}: {v}")
+    return paths

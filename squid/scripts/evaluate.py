@@ -1,0 +1,11 @@
+"""Evaluate policies with the paper's protocol: ``python squid/scripts/evaluate.py --policies logs/squid_circle/<run>``."""
+
+import os
+import sys
+
+sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)))))
+
+from squid.eval.evaluate import evaluate, parse_args  # noqa: E402
+
+if __name__ == "__main__":
+    evaluate(parse_args())
