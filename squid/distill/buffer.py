@@ -6,7 +6,7 @@ import torch
 
 
 def apportion(total: int, shares: list[float]) -> list[int]:
-    """Split ``total`` into integers proportional to ``shares``, each within 1 of its exact share (largest remainder)."""
+    """Split ``total`` into integers proportional to ``shares``, each within 1 of its exact share."""
     weight = sum(shares)
     if total < 0 or weight <= 0:
         raise ValueError(f"need total >= 0 and a positive share, got total={total}, shares={shares}")
@@ -89,7 +89,7 @@ class ClassBalancedChunkBuffer:
         return apportion(int(batch_size), shares)
 
     def sample(self, batch_size: int, generator: torch.Generator | None = None) -> dict[str, torch.Tensor]:
-        """Return a class-balanced mini-batch ``{name: (batch_size, ...)}`` (with replacement only where a class is short)."""
+        """Return a class-balanced mini-batch ``{name: (batch_size, ...)}`` (replacement only for short classes)."""
         slots = []
         for k, n in enumerate(self.sample_counts(batch_size)):
             size = self.class_size[k]

@@ -16,6 +16,11 @@ from squid.tunnels import TUNNEL_CLASSES
 LOSSES = ("mse", "huber")
 
 
+def _world_size() -> int:
+    """Return the number of torch.distributed ranks (1 when not distributed)."""
+    return torch.distributed.get_world_size() if torch.distributed.is_initialized() else 1
+
+
 class DAgger:
     """Collect student rollouts labelled by the class teachers, aggregate them class-balanced, and fit the student.
 
@@ -23,6 +28,7 @@ class DAgger:
     rollout's chunks to the aggregated buffer and takes truncated-BPTT gradient steps on balanced mini-batches,
     ``save``/``load`` hold the learnable state. With probability beta (per env and step) the teacher's action is
     executed instead of the student's; the student still runs every step so its GRU state follows the trajectory.
+    Under torch.distributed each rank keeps its own buffer and the gradients are averaged in ``_gradient_step``.
 
     Args:
         student: the recurrent depth student.
@@ -39,7 +45,8 @@ class DAgger:
             raise ValueError(f"algorithm.loss_type must be one of {LOSSES}, got {a.loss_type!r}")
         self.num_steps, self.chunk_length = int(cfg.runner.num_steps_per_env), int(b.chunk_length)
         if self.num_steps % self.chunk_length:
-            raise ValueError(f"runner.num_steps_per_env={self.num_steps} is not a multiple of buffer.chunk_length={self.chunk_length}")
+            raise ValueError(f"runner.num_steps_per_env={self.num_steps} is not a multiple of "
+                             f"buffer.chunk_length={self.chunk_length}")
         self.device, self.num_envs = torch.device(device), int(num_envs)
         self.student, self.teacher = student.to(self.device), teacher.to(self.device)
         self.obs_cfg, self.alg_cfg = cfg.obs, a
@@ -58,7 +65,8 @@ class DAgger:
         self.buffer = ClassBalancedChunkBuffer(int(b.capacity), shares, self.chunk_length, step_fields,
                                                {"hidden": (hid, torch.float32)}, b.device or self.device)
         T, N = self.num_steps, self.num_envs
-        self.rollout = {k: torch.zeros(T, N, *shape, dtype=dt, device=self.device) for k, (shape, dt) in step_fields.items()}
+        self.rollout = {k: torch.zeros(T, N, *shape, dtype=dt, device=self.device)
+                        for k, (shape, dt) in step_fields.items()}
         self.rollout["student_action"] = torch.zeros(T, N, A, device=self.device)
         self.rollout_hidden = torch.zeros(T // self.chunk_length, *hid[:1], N, hid[1], device=self.device)
         self.hidden = student.initial_hidden(N, self.device)
@@ -120,7 +128,7 @@ class DAgger:
         return stats
 
     def update_batch(self, batch: dict[str, torch.Tensor]) -> tuple[torch.Tensor, torch.Tensor]:
-        """Fit the student on one mini-batch of chunks (one gradient step per BPTT window); return per-class loss sums and counts."""
+        """Fit the student on a mini-batch of chunks, one step per BPTT window; return per-class loss sums, counts."""
         return self._replay(batch, train=True)
 
     @torch.no_grad()
@@ -138,7 +146,8 @@ class DAgger:
         sums, counts = torch.zeros(len(TUNNEL_CLASSES)), torch.zeros(len(TUNNEL_CLASSES))
         for start in range(0, steps, window):
             sl = slice(start, start + window)
-            actions, hidden = self.student.forward_sequence(seq["proprio"][sl], seq["depth"][sl], hidden, seq["done"][sl])
+            actions, hidden = self.student.forward_sequence(
+                seq["proprio"][sl], seq["depth"][sl], hidden, seq["done"][sl])
             per_step = self.action_loss(actions, seq["label"][sl])  # (window, B)
             learn = torch.arange(start, start + per_step.shape[0], device=self.device) >= burn_in
             if learn.any():
@@ -157,12 +166,31 @@ class DAgger:
         return F.mse_loss(actions, labels, reduction="none").mean(-1)
 
     def _gradient_step(self, loss: torch.Tensor) -> None:
-        """Take one optimiser step on ``loss``; gradients would be all-reduced here under torch.distributed."""
+        """Take one optimiser step on ``loss``, with gradients averaged over the ranks under torch.distributed."""
         self.optimizer.zero_grad(set_to_none=True)
         loss.backward()
+        if _world_size() > 1:
+            self._all_reduce_gradients()
         if self.alg_cfg.max_grad_norm:
             torch.nn.utils.clip_grad_norm_(self.student.parameters(), float(self.alg_cfg.max_grad_norm))
         self.optimizer.step()
+
+    def _all_reduce_gradients(self) -> None:
+        """Average the student's gradients over all ranks in one flat all-reduce (each rank fits its own buffer)."""
+        grads = [p.grad for p in self.student.parameters() if p.grad is not None]
+        flat = torch.cat([g.flatten() for g in grads])
+        torch.distributed.all_reduce(flat)
+        flat /= _world_size()
+        start = 0
+        for g in grads:
+            g.copy_(flat[start : start + g.numel()].view_as(g))
+            start += g.numel()
+
+    def broadcast_parameters(self) -> None:
+        """Copy rank 0's student (weights and normaliser) to every rank, so that all ranks start equal."""
+        if _world_size() > 1:
+            for tensor in self.student.state_dict().values():
+                torch.distributed.broadcast(tensor, src=0)
 
     def _aggregate_rollout(self) -> None:
         """Cut the rollout into chunks of ``chunk_length`` steps per env and add them to the buffer."""

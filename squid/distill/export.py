@@ -77,8 +77,8 @@ def _export_onnx(model: StudentPolicy, inputs: tuple, path: str) -> None:
 def export_student(student: StudentPolicy, path: str, num_check_steps: int = 50, atol: float = 1e-4) -> dict:
     """Write ``student.pt`` (TorchScript) and ``student.onnx`` to ``path``, check both over a sequence, and report.
 
-    Both take (proprio (1, D), depth (1, C, H, W) in the env's unit, h_in (layers, 1, H)) and return (actions (1, A), h_out):
-    the deployment loop feeds h_out back as the next h_in and zeros it when an episode restarts.
+    Both take (proprio (1, D), depth (1, C, H, W) in the env's unit, h_in (layers, 1, H)) and return
+    (actions (1, A), h_out): the deployment loop feeds h_out back as the next h_in and zeros it on a restart.
     """
     os.makedirs(path, exist_ok=True)
     model = student.export_copy()

@@ -31,9 +31,11 @@ class DAggerRunner:
 
     def __init__(self, env, cfg, teachers: list[TeacherSpec] | MultiTeacher, log_dir: str | None = None,
                  device: str = "cpu") -> None:
-        self.env, self.cfg, self.log_dir, self.device = env, cfg, log_dir, torch.device(device)
-        self.rank = int(os.environ.get("RANK", "0"))
-        seed = int(cfg.seed) + self.rank  # each process of a later torch.distributed run draws its own data
+        self.env, self.cfg, self.device = env, cfg, torch.device(device)
+        self.world_size, self.rank = self._configure_distributed()
+        self.log_dir = log_dir if self.rank == 0 else None  # only rank 0 logs, saves and exports
+        # under torchrun the CLI (--distributed) has already added the rank to the seed: ranks draw other data
+        seed = int(cfg.seed)
         torch.manual_seed(seed)
         obs = env.get_observations().to(self.device)
         proprio_dim, depth_shape = self._check_obs(obs)
@@ -42,14 +44,26 @@ class DAggerRunner:
             teachers, obs, env.num_actions, self.device)
         student = make_student(cfg.student, proprio_dim, depth_shape, env.num_actions)
         self.alg = DAgger(student, teacher, env.num_envs, cfg, self.device, seed)
+        self.alg.broadcast_parameters()
         self.current_learning_iteration = 0  # the next iteration to run
         logger_cfg = {"num_steps_per_env": int(cfg.runner.num_steps_per_env), "algorithm": {},
                       "logger": cfg.runner.logger, "run_name": cfg.runner.run_name}
-        self.logger = Logger(log_dir, logger_cfg, env.cfg, env.num_envs, False, 1, 0, str(self.device))
+        self.logger = Logger(self.log_dir, logger_cfg, env.cfg, env.num_envs, self.world_size > 1, self.world_size,
+                             self.rank, str(self.device))
         self.logger.git_status_repos.append(squid.__file__)
         self._writer_ready = False
         self._episode_length = torch.zeros(env.num_envs, device=self.device)
         self._class_episodes = torch.zeros(2, len(TUNNEL_CLASSES), device=self.device)  # length sums, counts
+
+    def _configure_distributed(self) -> tuple[int, int]:
+        """Join torchrun's process group (NCCL on CUDA, gloo on the CPU) and return (world size, rank)."""
+        world_size = int(os.getenv("WORLD_SIZE", "1"))
+        if world_size > 1 and not torch.distributed.is_initialized():
+            backend = "nccl" if self.device.type == "cuda" else "gloo"
+            torch.distributed.init_process_group(backend=backend, rank=int(os.environ["RANK"]), world_size=world_size)
+        if torch.distributed.is_initialized():
+            return torch.distributed.get_world_size(), torch.distributed.get_rank()
+        return 1, 0
 
     def _check_obs(self, obs) -> tuple[int, tuple[int, int, int]]:
         """Return (proprio dim, depth (C, H, W)) after checking the env gives the student's groups."""
@@ -139,6 +153,7 @@ class DAggerRunner:
         """Restore a checkpoint written by ``save`` and continue after its iteration; return its infos."""
         saved = torch.load(path, map_location=self.device, weights_only=False)
         self.alg.load(saved, load_optimizer=load_optimizer)
+        self.alg.broadcast_parameters()
         self.current_learning_iteration = int(saved["iter"]) + 1
         env_state = (saved.get("infos") or {}).get("env_state")
         if env_state is not None and hasattr(self.env, "set_state"):

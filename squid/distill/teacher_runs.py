@@ -113,7 +113,8 @@ def resolve_teachers(patterns: list[str], tunnel_classes=TUNNEL_CLASSES, verbose
             continue
         old = by_class.get(spec.tunnel_class)
         if old is not None and os.path.realpath(old.checkpoint) != os.path.realpath(spec.checkpoint):
-            raise TeacherError(f"two teachers claim tunnel class '{spec.tunnel_class}': {old.checkpoint} and {spec.checkpoint}")
+            raise TeacherError(f"two teachers claim tunnel class '{spec.tunnel_class}': "
+                               f"{old.checkpoint} and {spec.checkpoint}")
         by_class[spec.tunnel_class] = spec
     if verbose:
         for note in notes:

@@ -1,4 +1,4 @@
-"""Build the env, teachers and DAgger runner from CLI arguments, and distill: the logic behind ``scripts/distill.py``."""
+"""Build the env, teachers and DAgger runner from CLI arguments, and distill: the logic behind distill.py."""
 
 from __future__ import annotations
 
@@ -9,7 +9,9 @@ import sys
 from legged_gym_style_configs.squid.student_config import SquidStudentCfg
 from squid.distill.teacher_runs import resolve_teachers
 from squid.utils.config import class_to_dict
-from squid.utils.helpers import apply_args, find_checkpoint, find_run, get_args, load_run_config, new_run_dir, save_run_config
+from squid.utils.helpers import (
+    apply_args, distributed_rank, find_checkpoint, find_run, get_args, load_run_config, new_run_dir, save_run_config,
+)
 
 DEFAULT_TASK = "squid_mixed"
 _OVERRIDE = re.compile(r"^(env|train)\.[^=]+=")
@@ -67,12 +69,15 @@ def distill(args) -> str:
     for warning in teacher_cfg_warnings(specs, class_to_dict(env_cfg)):
         print(f"[distill] warning: {warning}")
     env = task_registry.get(args.task).env_class(env_cfg)
-    run_dir = new_run_dir(r.experiment_name, r.run_name)
-    save_run_config(run_dir, args.task, env_cfg, cfg)
+    rank = distributed_rank()[0] if getattr(args, "distributed", False) else 0
+    run_dir = None
+    if rank == 0:  # only rank 0 writes the run folder, config, checkpoints, logs and exports
+        run_dir = new_run_dir(r.experiment_name, r.run_name)
+        save_run_config(run_dir, args.task, env_cfg, cfg)
     runner = DAggerRunner(env, cfg, specs, log_dir=run_dir, device=str(env.device))
     if resume_path is not None:
         runner.load(resume_path)
         print(f"[distill] resumed from {resume_path} at iteration {runner.current_learning_iteration}")
-    print(f"[distill] task {args.task}: {env.num_envs} envs on {env.device}, logging to {run_dir}")
+    print(f"[distill] rank {rank}: task {args.task}, {env.num_envs} envs on {env.device}, logging to {run_dir}")
     runner.learn(int(r.max_iterations))
-    return os.path.abspath(run_dir)
+    return os.path.abspath(run_dir) if run_dir else ""

@@ -73,7 +73,8 @@ class DummyTunnelEnv(VecEnv):
 
     def step(self, actions: torch.Tensor):
         """Advance the random dynamics one step; end episodes at random or on time-out, then reset them."""
-        self.state = torch.tanh(0.9 * self.state + actions @ self.mix) + 0.05 * torch.randn(self.state.shape, generator=self.gen)
+        noise = 0.05 * torch.randn(self.state.shape, generator=self.gen)
+        self.state = torch.tanh(0.9 * self.state + actions @ self.mix) + noise
         self.episode_length_buf += 1
         time_outs = self.episode_length_buf >= self.max_episode_length
         dones = time_outs | (torch.rand(self.num_envs, generator=self.gen) < 0.05)
