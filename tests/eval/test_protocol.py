@@ -121,3 +121,29 @@ def test_observation_set_mismatch_is_a_clear_error(tmp_path):
         PPOKind(run).build(_fake_env({"policy": 272}))  # e.g. an env with the two-layer map
     with pytest.raises(ValueError, match=r"no observation group\(s\) \['policy'\]"):
         PPOKind(run).build(_fake_env({"student": 45}))
+
+
+def test_student_kind_loads_a_distill_checkpoint_and_checks_its_inputs(tmp_path):
+    pytest.importorskip("squid.distill.student")
+    from squid.distill.student import StudentPolicy
+    from squid.eval.policies import StudentKind
+
+    run = _run(tmp_path, "stud", task="squid_mixed", algorithm="DAgger")
+    run.config["train_cfg"].update({"obs": {"student_groups": ["student"], "depth_group": "depth"},
+                                    "student": {"rnn_hidden_dim": 16, "mlp_hidden_dims": [16], "depth_latent_dim": 8}})
+    student = StudentPolicy(45, (1, 48, 64), 12, rnn_hidden_dim=16, mlp_hidden_dims=[16], depth_latent_dim=8)
+    run.checkpoint = str(tmp_path / "student.pt")
+    torch.save({"student_state_dict": student.state_dict()}, run.checkpoint)
+
+    def env(proprio):
+        obs = TensorDict({"student": torch.zeros(2, proprio), "depth": torch.ones(2, 1, 48, 64)}, batch_size=[2])
+        return types.SimpleNamespace(device="cpu", num_actions=12, num_envs=2, get_observations=lambda: obs)
+
+    actor = StudentKind(run).build(env(45))
+    with torch.inference_mode():
+        assert actor(env(45).get_observations()).shape == (2, 12)
+    assert actor.hidden.abs().sum() > 0
+    actor.reset(torch.tensor([True, False]))
+    assert actor.hidden[:, 0].abs().sum() == 0 and actor.hidden[:, 1].abs().sum() > 0
+    with pytest.raises(ValueError, match="observation set mismatch"):
+        StudentKind(run).build(env(48))  # e.g. a student trained with base linear velocity
