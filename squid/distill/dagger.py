@@ -10,7 +10,6 @@ from squid.distill.beta import BetaSchedule
 from squid.distill.buffer import ClassBalancedChunkBuffer
 from squid.distill.student import StudentPolicy
 from squid.distill.teachers import MultiTeacher
-from squid.envs.sensors.depth_augment import DepthAugmentation
 from squid.tunnels import TUNNEL_CLASSES
 
 LOSSES = ("mse", "huber")
@@ -56,7 +55,11 @@ class DAgger:
         self.generator = torch.Generator(device=self.device).manual_seed(int(seed))
         self.sample_generator = torch.Generator().manual_seed(int(seed) + 1)
         aug = cfg.depth_augmentation
-        self.depth_augmentation = DepthAugmentation(aug, self.device, seed + 2) if aug.enabled else None
+        self.depth_augmentation = None
+        if aug.enabled:  # imported here: squid.envs.sensors pulls in Warp, which the default path never needs
+            from squid.envs.sensors.depth_augment import DepthAugmentation
+
+            self.depth_augmentation = DepthAugmentation(aug, self.device, seed + 2)
         shares = [s if c in cfg.runner.tunnel_classes else 0.0 for c, s in zip(TUNNEL_CLASSES, b.class_shares)]
         A, D, S = student.num_actions, student.proprio_dim, student.depth_shape
         hid = (student.rnn_num_layers, student.rnn_hidden_dim)

@@ -62,14 +62,14 @@ def distill(args) -> str:
         teachers = teachers or load_run_config(resume_run)["train_cfg"]["runner"]["teachers"]
     if not teachers:
         raise SystemExit("[distill] no teachers: pass --teachers logs/<experiment>[/<run>] ... (globs ok)")
-    specs = resolve_teachers(teachers, list(r.tunnel_classes))
-    r.teachers = [s.checkpoint for s in specs]  # the resolved checkpoints, so the run can be repeated exactly
-    for s in specs:
-        print(f"[distill] teacher {s.tunnel_class:<12} {s.checkpoint} (task {s.task})")
-    for warning in teacher_cfg_warnings(specs, class_to_dict(env_cfg)):
-        print(f"[distill] warning: {warning}")
-    env = task_registry.get(args.task).env_class(env_cfg)
     rank = distributed_rank()[0] if getattr(args, "distributed", False) else 0
+    specs = resolve_teachers(teachers, list(r.tunnel_classes), verbose=rank == 0)
+    r.teachers = [s.checkpoint for s in specs]  # the resolved checkpoints, so the run can be repeated exactly
+    for line in [f"teacher {s.tunnel_class:<12} {s.checkpoint} (task {s.task})" for s in specs] + [
+            f"warning: {w}" for w in teacher_cfg_warnings(specs, class_to_dict(env_cfg))]:
+        if rank == 0:
+            print(f"[distill] {line}")
+    env = task_registry.get(args.task).env_class(env_cfg)
     run_dir = None
     if rank == 0:  # only rank 0 writes the run folder, config, checkpoints, logs and exports
         run_dir = new_run_dir(r.experiment_name, r.run_name)

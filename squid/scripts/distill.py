@@ -10,6 +10,8 @@ from squid.distill.training import distill, parse_distill_args  # noqa: E402
 
 if __name__ == "__main__":
     try:
-        print(f"[distill] run folder: {distill(parse_distill_args())}")
+        run_dir = distill(parse_distill_args())
+        if run_dir:  # empty on the ranks > 0 of a --distributed run
+            print(f"[distill] run folder: {run_dir}")
     except TeacherError as exc:  # a missing, duplicated or mismatched teacher: one clear line, no traceback
         sys.exit(f"[distill] {exc}")

@@ -107,3 +107,14 @@ def test_huber_loss_and_bad_loss_type(logs):
     cfg.algorithm.loss_type = "l1"
     with pytest.raises(ValueError, match="loss_type"):
         make_alg(logs, cfg)
+
+
+def test_depth_augmentation_switch_noises_the_student_depth_only(logs):
+    cfg = small_cfg()
+    cfg.depth_augmentation.enabled = True
+    alg, env = make_alg(logs, cfg)
+    obs = env.get_observations()
+    proprio, depth = alg.student_inputs(obs)
+    torch.testing.assert_close(proprio, obs["student"])
+    assert depth.shape == obs["depth"].shape and not torch.equal(depth, obs["depth"])
+    assert make_alg(logs)[0].depth_augmentation is None  # off by default: TunnelRobot augments itself
