@@ -56,6 +56,7 @@ class SquidStudentCfg(BaseConfig):
         normalize = False
 
     class algorithm:
+        class_name = "DAgger"  # as in rsl-rl configs: play/evaluate tell student runs from PPO runs by it
         learning_rate = 5.0e-4
         num_mini_batches = 4  # balanced mini-batches drawn from the buffer per iteration
         mini_batch_chunks = 256  # chunks per mini-batch (each chunk_length steps)

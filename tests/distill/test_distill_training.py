@@ -40,6 +40,7 @@ def test_distill_then_resume(logs, dummy_task, monkeypatch):
     teachers = config["train_cfg"]["runner"]["teachers"]
     assert len(teachers) == 4 and all(t.endswith("model_10.pt") for t in teachers)
     assert config["task"] == dummy_task and config["train_cfg"]["buffer"]["capacity"] == 64
+    assert config["train_cfg"]["algorithm"]["class_name"] == "DAgger"  # how play/evaluate spot a student run
     assert {"model_0.pt", "model_1.pt"} <= set(os.listdir(run))
     # resume without --teachers: they come from the resumed run's config; iterations continue in a new folder
     resumed = distill(parse_distill_args(["--task", dummy_task, "--max_iterations", "1", "--device", "cpu",
