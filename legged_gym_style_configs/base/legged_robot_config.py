@@ -6,6 +6,7 @@ instance can be edited (CLI overrides) without touching the class. Units sit nex
 
 from __future__ import annotations
 
+import copy
 import inspect
 
 
@@ -25,6 +26,9 @@ class BaseConfig:
                 inst = var()
                 setattr(obj, key, inst)
                 BaseConfig._init_member_classes(inst)
+            elif isinstance(var, (dict, list)):
+                # class-level dicts and lists would be shared by every instance: edits must stay local
+                setattr(obj, key, copy.deepcopy(var))
 
 
 class LeggedRobotCfg(BaseConfig):
@@ -141,6 +145,8 @@ class LeggedRobotCfg(BaseConfig):
         solver_ls_iterations = 20
         nconmax = 64  # contacts per world; sized for the worst case (a lying robot), checked every step
         njmax = 256  # constraint rows per world
+        rigid_contacts_per_world = 256  # Newton collision-pipeline contact slots per world
+        shape_pairs_per_world = 2048  # broad-phase candidate pairs per world (robot shapes x nearby statics)
         overflow_check_interval = 50  # [policy steps] how often the overflow flag is read on the host
         contact_gap = 0.01  # [m] robot shapes generate contacts within this distance (Newton default 0.1)
         ground_plane = True  # an infinite plane at z = 0 (tunnel tasks bring their own floors)

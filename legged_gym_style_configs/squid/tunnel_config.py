@@ -25,6 +25,8 @@ class TunnelRobotCfg(Go2FlatCfg):
         seed = 0  # grid seed (the courses), separate from the env seed
         collision = "boxes"  # "boxes": wall panels as boxes (curved ones fitted); "pieces": boxes + exact hulls;
         # "mesh": the inner triangle mesh through Newton's pipeline (see docs/PERFORMANCE.md for the comparison)
+        wall_thickness = 0.1  # [m] wall panels this thick stop feet that spawn or land deep in a wall
+        stance_half_width = 0.19  # [m] feet's lateral offset, for the floor height under them at spawn
         contact_gap = 0.01  # [m] contacts are generated within this distance of a wall panel
         spawn_s = 0.4  # [m] spawn this far into the course, on the centerline
         spawn_height = 0.34  # [m] base above the floor, lowered where the ceiling is lower

@@ -14,7 +14,7 @@ from squid.utils.config import apply_overrides, class_to_dict
 
 
 def get_args(description: str, extra: list[tuple] | None = None, argv: list[str] | None = None) -> argparse.Namespace:
-    """Parse legged_gym's flags plus ``key.path=value`` config overrides (``env.num_envs=16``, ``train.runner...``)."""
+    """Parse legged_gym's flags plus config overrides (``env.env.num_envs=16``, ``train.runner.save_interval=10``)."""
     p = argparse.ArgumentParser(description=description)
     p.add_argument("--task", default="go2_flat", help="registered task name")
     p.add_argument("--num_envs", type=int, default=None, help="number of parallel envs (worlds)")
@@ -72,9 +72,15 @@ def apply_args(env_cfg, train_cfg, args: argparse.Namespace) -> None:
 def new_run_dir(experiment: str, run_name: str = "") -> str:
     """Return a fresh ``<logs>/<experiment>/<date>_<run_name>`` path (created)."""
     stamp = datetime.now().strftime("%Y-%m-%d_%H-%M-%S")
-    path = os.path.join(logs_dir(), experiment, stamp + (f"_{run_name}" if run_name else ""))
-    os.makedirs(path, exist_ok=True)
-    return path
+    base = os.path.join(logs_dir(), experiment, stamp + (f"_{run_name}" if run_name else ""))
+    path, k = base, 1
+    while True:  # two runs started in the same second get distinct folders
+        try:
+            os.makedirs(path)
+            return path
+        except FileExistsError:
+            k += 1
+            path = f"{base}_{k}"
 
 
 def find_run(experiment: str, load_run=-1) -> str:

@@ -43,12 +43,17 @@ def train(args) -> str:
     """Train a task with PPO as the arguments say; return the run folder."""
     from squid.utils.runner import SquidOnPolicyRunner
 
-    env, env_cfg, train_cfg = make_env(args.task, args)
+    from squid.envs import task_registry
+
+    env_cfg, train_cfg = task_registry.get_cfgs(args.task)
+    apply_args(env_cfg, train_cfg, args)
     r = train_cfg.runner
     resume_path = None
     if r.resume:
-        # legged_gym semantics: load from an earlier run (default: the latest), write into a new run folder
+        # legged_gym semantics: load from an earlier run (default: the latest), write into a new run folder;
+        # looked up before the env is built so that a missing run fails in seconds
         resume_path = find_checkpoint(find_run(r.experiment_name, r.load_run), r.checkpoint)
+    env, env_cfg, train_cfg = make_env(args.task, env_cfg=env_cfg, train_cfg=train_cfg)
     rank = distributed_rank()[0] if getattr(args, "distributed", False) else 0
     run_dir = None
     if rank == 0:  # only rank 0 writes the run folder, config, checkpoints and logs

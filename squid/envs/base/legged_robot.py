@@ -92,7 +92,7 @@ class LeggedRobot(LeggedRewards, VecEnv):
         self.feet_air_time = torch.zeros(n, len(s.foot_shape_rows), device=d)
         self.last_foot_contact = torch.zeros(n, len(s.foot_shape_rows), dtype=torch.bool, device=d)
         self.episode_length_buf = torch.zeros(n, dtype=torch.long, device=d)
-        self.energy_buf = torch.zeros(n, device=d)  # [J] sum_t sum_j |tau| dt of the current episode
+        self.energy_buf = torch.zeros(n, device=d)  # [N m s] sum_t sum_j |tau| dt of the episode (paper Eq. 2)
         self.reset_buf = torch.zeros(n, dtype=torch.bool, device=d)
         self.time_out_buf = torch.zeros(n, dtype=torch.bool, device=d)
         self.rew_buf = torch.zeros(n, device=d)
@@ -220,7 +220,7 @@ class LeggedRobot(LeggedRewards, VecEnv):
         self.feet_air_time += self.step_dt
         self.feet_air_time_at_contact = self.feet_air_time * self.first_contact
         self.feet_air_time *= ~contact_filt
-        self.last_foot_contact = self.foot_contact.clone()
+        self.last_foot_contact.copy_(self.foot_contact)
         resample = (self.episode_length_buf % self.resample_interval) == 0
         self._resample_commands(resample)
         if self.cfg.commands.heading_command:
@@ -237,8 +237,8 @@ class LeggedRobot(LeggedRewards, VecEnv):
         flipped = self.projected_gravity[:, 2] > 0.0
         self.termination_reasons["contact"] = contact
         self.termination_reasons["orientation"] = flipped
-        self.time_out_buf = self.episode_length_buf >= self.max_episode_length
-        self.reset_buf = contact | flipped | self.time_out_buf
+        self.time_out_buf.copy_(self.episode_length_buf >= self.max_episode_length)
+        self.reset_buf.copy_(contact | flipped | self.time_out_buf)
 
     def _resample_commands(self, mask: torch.Tensor) -> None:
         """Draw new velocity commands for the masked envs; small planar commands become zero."""
@@ -248,9 +248,10 @@ class LeggedRobot(LeggedRewards, VecEnv):
             new[:, k].uniform_(lo, hi)
         small = torch.linalg.vector_norm(new[:, :2], dim=-1) < self.cfg.commands.small_command_threshold
         new[:, :2] *= (~small).unsqueeze(-1)
-        self.commands = torch.where(mask.unsqueeze(-1), new, self.commands)
+        # in-place: buffers made inside rsl-rl's inference_mode must not be replaced (later resets write them)
+        self.commands.copy_(torch.where(mask.unsqueeze(-1), new, self.commands))
         heading = torch.empty(n, device=self.device).uniform_(*r.heading)
-        self.heading_target = torch.where(mask, heading, self.heading_target)
+        self.heading_target.copy_(torch.where(mask, heading, self.heading_target))
 
     def reset_idx(self, mask: torch.Tensor) -> None:
         """Reset the masked envs to a perturbed default pose at their origins; others stay untouched."""

@@ -94,7 +94,13 @@ class NewtonScene:
             nconmax=int(cfg.sim.nconmax),
             njmax=int(cfg.sim.njmax),
         )
-        self.pipeline = newton.CollisionPipeline(self.model, broad_phase="sap")
+        # explicit capacities: Newton's estimates scale with (robot + static shapes)^2 per world, which for a grid
+        # of ~10k tunnel panels exceeds 2^31 entries; real candidates are a few hundred per world
+        self.pipeline = newton.CollisionPipeline(
+            self.model, broad_phase="sap",
+            rigid_contact_max=num_envs * int(cfg.sim.rigid_contacts_per_world),
+            shape_pairs_max=num_envs * int(cfg.sim.shape_pairs_per_world),
+        )
         self.contacts = self.pipeline.contacts()
         self.sensor = SensorContact(self.model, sensing_shapes=self.sensed_shapes, request_contact_attributes=False)
         kinds = set(self.sensor.solver_observable_kinds) | {newton.solvers.SolverMuJoCo.ObservableKind.OVERFLOW}

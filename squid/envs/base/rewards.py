@@ -26,6 +26,7 @@ class LeggedRewards:
                 raise ValueError(f"reward scale '{name}' has no _reward_{name} method (known terms: {known})")
             self.reward_scales[name] = float(scale) * self.step_dt
         self.episode_sums = {name: torch.zeros(self.num_envs, device=self.device) for name in self.reward_scales}
+        self.reward_terms: dict[str, torch.Tensor] = {}
         keys = list(self.episode_sums) + [f"termination_{r}" for r in self.termination_reasons] + ["energy_per_s"]
         self.last_episode = {k: torch.zeros(self.num_envs, device=self.device) for k in keys}
         self.finished_once = torch.zeros(self.num_envs, dtype=torch.bool, device=self.device)
@@ -38,12 +39,14 @@ class LeggedRewards:
             if name == "termination":
                 continue
             term = getattr(self, f"_reward_{name}")() * scale
+            self.reward_terms[name] = term  # this step's scaled terms, for play and debugging
             self.rew_buf += term
             self.episode_sums[name] += term
         if self.cfg.rewards.only_positive_rewards:
             self.rew_buf.clamp_(min=0.0)
         if "termination" in self.reward_scales:
             term = self._reward_termination() * self.reward_scales["termination"]
+            self.reward_terms["termination"] = term
             self.rew_buf += term
             self.episode_sums["termination"] += term
 

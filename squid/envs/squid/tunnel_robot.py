@@ -29,7 +29,8 @@ class TunnelRobot(LeggedRobot):
         self.terrain = TunnelTerrain(tc, self.device)
         n = self.num_envs
         gen = torch.Generator().manual_seed(int(cfg.seed))
-        self.levels = torch.randint(0, int(tc.max_init_level) + 1, (n,), generator=gen).to(self.device)
+        top = min(int(tc.max_init_level), self.terrain.num_rows - 1)
+        self.levels = torch.randint(0, top + 1, (n,), generator=gen).to(self.device)
         self.cols = (torch.arange(n) % self.terrain.num_cols).to(self.device)  # classes cycle over columns
         self.progress = torch.zeros(n, device=self.device)  # [m] along the centreline, best of the episode
         self.curriculum_active = False  # the first resets place robots, they are not episodes
@@ -143,13 +144,13 @@ class TunnelRobot(LeggedRobot):
         contact = ((force > tm.body_force) & self.body_term_shapes).any(dim=-1)
         tilt = self.projected_gravity[:, 2] > -torch.cos(torch.tensor(tm.max_tilt, device=self.device))
         left = self.lateral_error > self.cfg.tunnel.max_lateral_error
-        self.success_buf = self.progress >= self.course_length - self.cfg.tunnel.exit_margin
+        self.success_buf.copy_(self.progress >= self.course_length - self.cfg.tunnel.exit_margin)
         self.termination_reasons["contact"] = contact
         self.termination_reasons["orientation"] = tilt
         self.termination_reasons["left_tunnel"] = left
         # success ends the episode as a truncation: PPO bootstraps it, so finishing early is never punished
-        self.time_out_buf = (self.episode_length_buf >= self.max_episode_length) | self.success_buf
-        self.reset_buf = contact | tilt | left | self.time_out_buf
+        self.time_out_buf.copy_((self.episode_length_buf >= self.max_episode_length) | self.success_buf)
+        self.reset_buf.copy_(contact | tilt | left | self.time_out_buf)
 
     def _reward_termination(self) -> torch.Tensor:
         """1 for an episode ended by a failure (neither the time limit nor success)."""
@@ -194,6 +195,11 @@ class TunnelRobot(LeggedRobot):
             self.depth_raw = self.depth_camera.depth_torch.unsqueeze(1)
             obs["depth"] = self.depth_augmentation(self.depth_raw)
         return obs
+
+    @property
+    def tunnel_mesh(self):
+        """Return the merged inner surface of every course (trimesh, world coordinates) for viewers."""
+        return self.terrain.mesh_trimesh
 
     @property
     def tunnel_class(self) -> torch.Tensor:

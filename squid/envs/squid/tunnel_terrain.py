@@ -13,7 +13,7 @@ import torch
 import warp as wp
 
 import newton
-from squid.tunnels import TUNNEL_CLASSES, make_grid
+from squid.tunnels import TUNNEL_CLASSES, CourseOptions, make_grid
 from squid.tunnels.difficulty import BANDS, band_of
 
 
@@ -48,10 +48,12 @@ class TunnelTerrain:
         classes = tuple(tcfg.tunnel_classes)
         bands = tuple(tcfg.bands) if tcfg.bands else None  # evaluation: rows are Table II bands
         self.bands = bands
+        options = CourseOptions(wall_thickness=float(tcfg.wall_thickness))
         self.grid = make_grid(
             classes, num_rows=int(tcfg.num_rows), num_cols=int(tcfg.num_cols), num_blocks=int(tcfg.num_blocks),
-            seed=int(tcfg.seed), spacing=float(tcfg.spacing), bands=bands,
+            seed=int(tcfg.seed), spacing=float(tcfg.spacing), bands=bands, options=options,
         )
+        self.stance_half_width = float(tcfg.stance_half_width)
         self.collision = tcfg.collision
         self.contact_gap = float(tcfg.contact_gap)
         if self.collision not in ("boxes", "pieces", "mesh"):
@@ -72,7 +74,8 @@ class TunnelTerrain:
             p, t = course.centerline.sample(s)
             offset = np.asarray(origin) - np.asarray(course.entry)
             points[i, j], tangents[i, j], s_all[i, j] = p + offset, t, s
-            floor[i, j] = np.interp(s, course.centerline.s, course.floor_height) + offset[2]
+            floor[i, j] = np.maximum(np.interp(s, course.centerline.s, course.floor_height),
+                                     self._stance_floor(course, s)) + offset[2]
             ceiling[i, j] = np.interp(s, course.centerline.s, course.ceiling_height) + offset[2]
             length[i, j] = course.length
             if self.bands is not None:
@@ -85,6 +88,26 @@ class TunnelTerrain:
         self.class_index = as_t(self.grid.class_index, torch.long)
         self.band_index = as_t(band, torch.long)
         self.difficulty = as_t(self.grid.difficulty)
+
+    def _stance_floor(self, course, s: np.ndarray) -> np.ndarray:
+        """Return the highest floor [m, course frame] under the feet (+-stance_half_width) along ``s``.
+
+        Curved floors (circle, triangle, trough) rise towards the walls, so spawning a robot at the centreline
+        floor height would put its feet inside the wall; the spawn and the floor clearance use this instead.
+        """
+        cl = course.centerline
+        p, _ = cl.sample(s)
+        lateral = np.stack([np.interp(s, cl.s, cl.lateral[:, k]) for k in range(3)], axis=1)
+        lateral /= np.linalg.norm(lateral, axis=1, keepdims=True)
+        best = np.full(len(s), -np.inf)
+        for side in (-1.0, 1.0):
+            origins = p + side * self.stance_half_width * lateral
+            origins[:, 2] += 0.15  # start between the floor and the lowest ceiling
+            loc, ray, _ = course.mesh.ray.intersects_location(origins, np.tile([0.0, 0.0, -1.0], (len(s), 1)))
+            hit = np.full(len(s), -np.inf)
+            np.maximum.at(hit, ray, loc[:, 2])
+            best = np.maximum(best, hit)
+        return best
 
     def add_to_builder(self, builder: newton.ModelBuilder) -> int:
         """Add the grid as static global shapes (body -1) to ``builder``; return the number of shapes."""

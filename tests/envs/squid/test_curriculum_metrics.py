@@ -1,0 +1,54 @@
+"""Curriculum promotion/demotion on synthetic progress, and episode metrics (paper Eq. 2) on hand-made traces."""
+
+import torch
+
+from squid.envs.squid.curriculum import update_levels
+from squid.envs.squid.tunnel_metrics import TunnelMetrics, episode_figures
+
+
+def test_levels_move_up_on_pass_down_on_short_progress():
+    """Passed -> +1; covered < half -> -1; otherwise unchanged; never below 0."""
+    levels = torch.tensor([0, 2, 2, 2, 0])
+    passed = torch.tensor([True, True, False, False, False])
+    progress = torch.tensor([1.0, 1.0, 0.7, 0.2, 0.1])
+    new = update_levels(levels, passed, progress, num_levels=5)
+    assert new.tolist() == [1, 3, 2, 1, 0]
+
+
+def test_passing_the_top_row_sends_envs_to_a_random_row():
+    """Envs that pass the hardest row land on some valid row, not beyond the grid."""
+    torch.manual_seed(0)
+    levels = torch.full((200,), 3)
+    new = update_levels(levels, torch.ones(200, dtype=torch.bool), torch.ones(200), num_levels=4)
+    assert int(new.min()) >= 0 and int(new.max()) <= 3
+    assert len(torch.unique(new)) > 1
+
+
+def test_energy_per_metre_is_eq2_of_a_torque_trace():
+    """E = (1/d) sum_t sum_j |tau_j,t| dt, with a trace worked out by hand."""
+    dt = 0.005
+    tau = torch.tensor([[1.0, -2.0, 0.5], [-1.0, 3.0, 0.0], [2.0, 2.0, -2.0], [0.0, -1.0, 1.0]])  # 4 substeps, 3 joints
+    energy = (tau.abs() * dt).sum()  # = (3.5 + 4 + 6 + 2) * 0.005 = 0.0775 J
+    assert abs(float(energy) - 0.0775) < 1e-7
+    f = episode_figures(torch.tensor([True]), torch.tensor([4.0]), torch.tensor([0.25]),
+                        torch.tensor([3.0]), energy.reshape(1))
+    assert abs(float(f["energy_per_m"][0]) - 0.0775 / 0.25) < 1e-6
+    assert abs(float(f["collisions_per_m"][0]) - 12.0) < 1e-6
+    assert float(f["success"][0]) == 1.0
+
+
+def test_grouped_means_follow_the_last_finished_episode():
+    """Means are over envs that finished, by class and band; completion time averages successes only."""
+    m = TunnelMetrics(("triangle", "circle", "half_circle", "gap"), 4, torch.device("cpu"))
+    m.restrict_to([1])
+    done = torch.tensor([True, True, False, True])
+    out = m.record(done, success=torch.tensor([True, False, True, True]), time=torch.tensor([10.0, 20.0, 5.0, 14.0]),
+                   distance=torch.tensor([5.0, 2.0, 1.0, 5.0]), collisions=torch.tensor([5.0, 0.0, 0.0, 10.0]),
+                   energy=torch.tensor([50.0, 10.0, 0.0, 100.0]), tunnel_class=torch.ones(4, dtype=torch.long),
+                   band=torch.tensor([0, 0, 0, 2]), level=torch.zeros(4))
+    assert abs(float(out["tunnel/circle/success"]) - 2 / 3) < 1e-6
+    assert abs(float(out["tunnel/circle/completion_time"]) - 12.0) < 1e-6  # (10 + 14) / 2 successes
+    assert abs(float(out["tunnel/circle/collisions_per_m"]) - (1.0 + 0.0 + 2.0) / 3) < 1e-6
+    assert abs(float(out["tunnel/circle/low/success"]) - 0.5) < 1e-6
+    assert abs(float(out["tunnel/circle/high/success"]) - 1.0) < 1e-6
+    assert "tunnel/gap/success" not in out

@@ -1,0 +1,195 @@
+"""TunnelRobot in Newton on the CPU: hollow tunnels hold the robot, sensors match trimesh, labels, success.
+
+One small circle-class env (2 rows x 1 course of 2 blocks) is built per module; the class-label test builds a
+tiny mixed grid. References are independent of the env: trimesh ray casts and the course's own geometry.
+"""
+
+import numpy as np
+import pytest
+import torch
+import warp as wp
+
+from squid.tunnels import TUNNEL_CLASSES
+
+NUM_ENVS = 2
+
+
+def _cfg(task: str, num_envs: int = NUM_ENVS, **tunnel):
+    """Return a task config for CPU tests: tiny grid, no noise, no randomisation, depth on."""
+    from squid.envs import task_registry
+
+    cfg, _ = task_registry.get_cfgs(task)
+    cfg.env.num_envs = num_envs
+    cfg.sim.device = "cpu"
+    cfg.tunnel.num_rows, cfg.tunnel.num_cols, cfg.tunnel.num_blocks = 2, 1, 2
+    cfg.tunnel.max_init_level = 0
+    for k, v in tunnel.items():
+        setattr(cfg.tunnel, k, v)
+    cfg.noise.add_noise = False
+    cfg.domain_rand.randomize_friction = cfg.domain_rand.randomize_base_mass = False
+    cfg.init_state.joint_pos_noise = cfg.init_state.root_vel_noise = 0.0
+    cfg.depth.enable = True
+    cfg.depth.augment = False
+    return cfg
+
+
+@pytest.fixture(scope="module")
+def env():
+    """A 2-env squid_circle env on the CPU."""
+    from squid.envs.squid.tunnel_robot import TunnelRobot
+
+    return TunnelRobot(_cfg("squid_circle"))
+
+
+def _base_poses(env) -> np.ndarray:
+    """Return the base transforms (N, 7) [x y z qx qy qz qw] of every world."""
+    bq = env.scene.state_0.body_q.numpy().reshape(env.num_envs, env.scene.bodies_per_world, 7)
+    return bq[:, 0]
+
+
+def _rotate(q: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """Rotate vectors v (..., 3) by the xyzw quaternion q (4,)."""
+    x, y, z, w = q
+    r = np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+                  [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+                  [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]])
+    return v @ r.T
+
+
+def test_robot_stays_inside_a_closed_circle_tunnel(env):
+    """After 2 s of stepping every body is inside the circle's radius and only touches tunnel shapes."""
+    env.reset_idx(torch.ones(env.num_envs, dtype=torch.bool))
+    for _ in range(100):  # 2 s at 50 Hz
+        env.step(torch.zeros(env.num_envs, env.num_actions))
+    bq = env.scene.state_0.body_q.numpy().reshape(env.num_envs, env.scene.bodies_per_world, 7)
+    for i in range(env.num_envs):
+        row, col = int(env.levels[i]), int(env.cols[i])
+        course = env.terrain.grid.courses[row][col]
+        offset = env.terrain.grid.origins[row, col] - course.entry
+        cl = course.centerline
+        s = np.linspace(0.0, course.length, 2000)  # dense: the stored centerline has one point per 0.5 m or so
+        pts, tangents = cl.sample(s)
+        pts = pts + offset
+        up = np.stack([np.interp(s, cl.s, cl.up[:, k]) for k in range(3)], axis=1)
+        up /= np.linalg.norm(up, axis=1, keepdims=True)
+        radius = max(p["radius"] for p in course.params if "radius" in p)
+        for b in range(env.scene.bodies_per_world):
+            p = bq[i, b, :3]
+            k = np.argmin(np.linalg.norm(pts - p, axis=1))
+            rel = p - (pts[k] + up[k] * radius)  # circle centre sits one radius above the floor
+            radial = rel - np.dot(rel, tangents[k]) * tangents[k]
+            assert np.linalg.norm(radial) < radius, f"env {i} body {env.scene.body_names[b]} left the tunnel"
+    c = env.scene.contacts
+    n = int(c.rigid_contact_count.numpy()[0])
+    shape_body = env.scene.model.shape_body.numpy()
+    a, b = c.rigid_contact_shape0.numpy()[:n], c.rigid_contact_shape1.numpy()[:n]
+    other = np.where(shape_body[a] >= 0, b, a)
+    assert n > 0 and np.all(shape_body[other] < 0), "contacts must be robot vs static tunnel panels only"
+
+
+def test_depth_matches_trimesh_ray_casts(env):
+    """Depth along the optical axis equals trimesh casts of the same course mesh and camera pose (1 mm)."""
+    env.step(torch.zeros(env.num_envs, env.num_actions))
+    cam = env.depth_camera
+    depth = cam.depth.numpy()
+    mesh = env.terrain.mesh_trimesh
+    for i, pose in enumerate(_base_poses(env)):
+        x_cam = wp.transform_multiply(wp.transform(wp.vec3(*pose[:3]), wp.quat(*pose[3:])), cam.cam_offset)
+        origin = np.array(wp.transform_get_translation(x_cam))
+        q = np.array(wp.transform_get_rotation(x_cam))
+        dirs = _rotate(q, cam.ray_dirs_camera.reshape(-1, 3))
+        dirs /= np.linalg.norm(dirs, axis=1, keepdims=True)  # the camera stores rays with unit optical component
+        axis = _rotate(q, np.array([1.0, 0.0, 0.0]))
+        loc, ray, _ = mesh.ray.intersects_location(np.repeat(origin[None], len(dirs), 0), dirs, multiple_hits=True)
+        ref = np.full(len(dirs), np.inf)
+        np.minimum.at(ref, ray, np.linalg.norm(loc - origin, axis=1))
+        ref = ref * (dirs @ axis)
+        hit = ref < cam.max_range - 1e-3
+        assert hit.mean() > 0.5, "a camera inside a tunnel sees walls in most pixels"
+        np.testing.assert_allclose(depth[i].ravel()[hit], ref[hit], atol=1e-3)
+
+
+def test_height_scan_matches_trimesh_downward_casts(env):
+    """Each floor value equals (first hit below the point, from the base height) - base z."""
+    scan = env.height_scanner
+    heights = scan.heights.numpy()
+    mesh = env.terrain.mesh_trimesh
+    for i, pose in enumerate(_base_poses(env)):
+        fwd = _rotate(pose[3:], np.array([1.0, 0.0, 0.0]))
+        yaw = np.arctan2(fwd[1], fwd[0])
+        c, s = np.cos(yaw), np.sin(yaw)
+        pts = scan.points_base
+        xy = pose[:2] + np.stack([c * pts[:, 0] - s * pts[:, 1], s * pts[:, 0] + c * pts[:, 1]], axis=1)
+        origins = np.column_stack([xy, np.full(len(xy), pose[2])])
+        loc, ray, _ = mesh.ray.intersects_location(origins, np.tile([0.0, 0.0, -1.0], (len(xy), 1)), multiple_hits=True)
+        ref = np.full(len(xy), -scan.max_dist)
+        drop = origins[ray, 2] - loc[:, 2]
+        ok = drop <= scan.max_dist
+        best = np.full(len(xy), np.inf)
+        np.minimum.at(best, ray[ok], drop[ok])
+        ref[np.isfinite(best)] = -best[np.isfinite(best)]
+        np.testing.assert_allclose(heights[i], ref, atol=1e-3)
+
+
+def test_collision_counter_sees_a_forced_wall_contact_and_not_the_feet(env):
+    """Standing on the floor counts no collisions; a base pushed into the wall counts at least one."""
+    env.reset_idx(torch.ones(env.num_envs, dtype=torch.bool))
+    for _ in range(30):
+        env.step(torch.zeros(env.num_envs, env.num_actions))
+    assert env.foot_contact.any(), "the feet should rest on the tunnel floor"
+    standing = env._reward_collision().clone()
+    # lift env 0 so that its base presses into the ceiling of the circle
+    env.joint_q[0, 2] += env.ceiling_clearance[0] - 0.02
+    env.scene.reset_worlds(wp.from_torch(torch.tensor([True] + [False] * (env.num_envs - 1))))
+    env.step(torch.zeros(env.num_envs, env.num_actions))
+    assert float(standing.sum()) == 0.0
+    assert float(env._reward_collision()[0]) >= 1.0
+
+
+def test_success_when_the_base_reaches_the_exit(env):
+    """Teleporting a robot to the course exit ends its episode as a success (a truncation, not a failure)."""
+    env.reset_idx(torch.ones(env.num_envs, dtype=torch.bool))
+    env.step(torch.zeros(env.num_envs, env.num_actions))
+    row, col = int(env.levels[0]), int(env.cols[0])
+    end = env.terrain.cl_points[row, col, -3]
+    env.joint_q[0, 0:2] = end[0:2]
+    env.joint_q[0, 2] = env.terrain.cl_floor[row, col, -3] + 0.3
+    env.scene.reset_worlds(wp.from_torch(torch.tensor([True] + [False] * (env.num_envs - 1))))
+    _, _, dones, extras = env.step(torch.zeros(env.num_envs, env.num_actions))
+    assert bool(dones[0]) and bool(extras["time_outs"][0])
+    assert float(env.metrics.last["success"][0]) == 1.0
+    assert not bool(dones[1])
+
+
+def test_energy_buffer_sums_abs_torque_dt(env):
+    """energy_buf grows by exactly sum_j |tau| dt of each policy step's substeps (Eq. 2's numerator)."""
+    env.reset_idx(torch.ones(env.num_envs, dtype=torch.bool))
+    before = env.energy_buf.clone()
+    env.step(0.2 * torch.ones(env.num_envs, env.num_actions))
+    step_energy = env.abs_torque_dt.sum(dim=-1)
+    assert torch.all(step_energy > 0)
+    torch.testing.assert_close(env.energy_buf - before, step_energy)
+
+
+def test_observation_groups_have_the_documented_shapes(env):
+    """policy/critic/student are flat, depth is (N, 1, 48, 64), tunnel_class is (N, 1) int64."""
+    obs = env.get_observations()
+    assert obs["policy"].shape == (env.num_envs, 48 + 108 + 8)
+    assert obs["student"].shape == (env.num_envs, 45)
+    assert obs["depth"].shape == (env.num_envs, 1, 48, 64)
+    assert obs["tunnel_class"].dtype == torch.int64
+    assert torch.all(obs["tunnel_class"] == TUNNEL_CLASSES.index("circle"))
+
+
+def test_class_labels_match_the_courses_in_a_mixed_grid():
+    """In squid_mixed each env's tunnel_class equals the class of the course it was spawned in."""
+    from squid.envs.squid.tunnel_robot import TunnelRobot
+
+    cfg = _cfg("squid_mixed", num_envs=4, num_cols=4)
+    cfg.depth.enable = False
+    env = TunnelRobot(cfg)
+    labels = env.get_observations()["tunnel_class"].squeeze(-1)
+    for i in range(env.num_envs):
+        course = env.terrain.grid.courses[int(env.levels[i])][int(env.cols[i])]
+        assert TUNNEL_CLASSES[int(labels[i])] == course.tunnel_class
+    assert sorted(TUNNEL_CLASSES[int(c)] for c in labels) == sorted(TUNNEL_CLASSES)
