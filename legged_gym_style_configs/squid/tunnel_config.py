@@ -1,7 +1,7 @@
 """SQUID tunnel tasks: one expert config per tunnel class, ``squid_mixed`` (all four) and their PPO configs.
 
 The four expert tasks differ only in ``tunnel.tunnel_classes`` and the experiment name (style: config values,
-not copied files). Reward weights are those of ``go2_flat`` plus the tunnel terms; see docs/TUNNEL_TASKS.md.
+not copied files). Reward weights are those of ``go2_flat`` plus the tunnel terms; see docs/DESIGN.md.
 """
 
 from legged_gym_style_configs.go2.go2_config import Go2FlatCfg, Go2FlatCfgPPO
