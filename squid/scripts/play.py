@@ -1,4 +1,9 @@
-"""Play a trained run, log it to rerun and export its policy: ``python squid/scripts/play.py --task=go2_flat``."""
+"""Play a trained run, log it to rerun and export its policy: ``python squid/scripts/play.py --task=go2_flat``.
+
+Students too: ``--load_run logs/squid_student/<run>`` (a path: ``--task`` comes from its config.json),
+``--experiment_name squid_student [--load_run <name>]``, or ``--task=squid_mixed --load_run <student run name>``.
+See docs/PLAY.md.
+"""
 
 import os
 import sys
@@ -17,8 +22,18 @@ PLAY_ARGS = [
     (("--no_export",), {"action": "store_true", "help": "skip the TorchScript/ONNX export"}),
 ]
 
+def parse_play_args(argv=None):
+    """Parse the play flags; ``args.task`` is None when ``--task`` is not given (the run or a default decides)."""
+    argv = list(sys.argv[1:] if argv is None else argv)
+    args = get_args("Play a trained SQUID run (expert or student) with rerun logging and policy export.", PLAY_ARGS,
+                    argv)
+    if not any(a == "--task" or a.startswith("--task=") for a in argv):
+        args.task = None
+    return args
+
+
 if __name__ == "__main__":
-    result = play(get_args("Play a trained SQUID run with rerun logging and policy export.", PLAY_ARGS))
+    result = play(parse_play_args())
     print(how_to_open(result))
     if result["url"]:
         input("[play] serving the recording; press Enter to stop\n")

@@ -1,8 +1,11 @@
 """Play a trained run: find it, rebuild its env with play-time changes, load and export its policy, and log it.
 
-The logic behind ``scripts/play.py``. A run folder is what ``train`` wrote: ``config.json`` plus
-``model_<it>.pt``. Play-time changes (few envs, no observation noise, no pushes, no randomisation) are applied
-to the run's own resolved config here, so the script stays thin and every task gets the same treatment.
+The logic behind ``scripts/play.py``. A run folder is what ``train`` (PPO experts) or ``distill`` (DAgger
+students) wrote: ``config.json`` plus ``model_<it>.pt``. Play-time changes (few envs, no observation noise, no
+pushes, no randomisation) are applied to the run's own resolved config here, so the script stays thin and every
+task gets the same treatment. A student run is told by ``train_cfg.algorithm.class_name == "DAgger"``: its env
+gets the depth camera, the policy carries the student's GRU state (zeroed on done), and the export is
+``squid.distill.export``'s (``student.pt`` / ``student.onnx`` with the GRU state as explicit input and output).
 """
 
 from __future__ import annotations
@@ -12,6 +15,7 @@ from dataclasses import dataclass
 
 import torch
 
+from squid import logs_dir
 from squid.utils.config import update_class_from_dict
 from squid.utils.helpers import find_checkpoint, find_run, load_run_config
 from squid.utils.training import ppo_runner_dict
@@ -35,18 +39,44 @@ class PlayRun:
         return str(self.config.get("train_cfg", {}).get("algorithm", {}).get("class_name", "PPO"))
 
 
-def find_play_run(task: str, load_run=None, checkpoint=None) -> PlayRun:
-    """Return the run ``load_run`` (name, path, or None for the latest) of a task's experiment and its checkpoint."""
+DEFAULT_TASK = "go2_flat"  # when neither --task nor a run folder nor --experiment_name says which run
+
+
+def student_experiment() -> str:
+    """Return the experiment folder the student runs are written to (``logs/squid_student``)."""
+    from legged_gym_style_configs.squid.student_config import SquidStudentCfg
+
+    return str(SquidStudentCfg.runner.experiment_name)
+
+
+def find_play_run(task: str | None, load_run=None, checkpoint=None, experiment: str | None = None) -> PlayRun:
+    """Return the run to play and its checkpoint.
+
+    ``load_run`` is a run folder path (``task`` may then be None: the run's config.json names it), a run name,
+    or None for the latest run. Names and "latest" are looked up under ``experiment`` if given, else under the
+    task's experiment; a name not found there is also looked up among the student runs (``logs/squid_student``),
+    so ``--task=squid_mixed --load_run <student run>`` works.
+    """
     from squid.envs import task_registry
 
     if load_run is not None and os.path.isdir(str(load_run)):
         run_dir = os.path.abspath(str(load_run))
+    elif experiment is not None:
+        run_dir = find_run(str(experiment), -1 if load_run is None else load_run)
     else:
+        task = task or DEFAULT_TASK
         _, train_cfg = task_registry.get_cfgs(task)  # an unknown task raises, listing the registered ones
-        run_dir = find_run(train_cfg.runner.experiment_name, -1 if load_run is None else load_run)
+        try:
+            run_dir = find_run(train_cfg.runner.experiment_name, -1 if load_run is None else load_run)
+        except FileNotFoundError:
+            student_dir = os.path.join(logs_dir(), student_experiment(), str(load_run))
+            if load_run is None or not os.path.isdir(student_dir):
+                raise
+            run_dir = student_dir
     config = load_run_config(run_dir)
     ckpt = find_checkpoint(run_dir, -1 if checkpoint is None else checkpoint)
-    return PlayRun(run_dir=run_dir, checkpoint=ckpt, task=str(config.get("task", task)), config=config)
+    return PlayRun(run_dir=run_dir, checkpoint=ckpt, task=str(config.get("task") or task or DEFAULT_TASK),
+                   config=config)
 
 
 def apply_play_changes(env_cfg, num_envs: int = 4, device: str | None = None) -> None:
@@ -74,20 +104,73 @@ def make_play_env(run: PlayRun, num_envs: int = 4, device: str | None = None, ov
     spec = task_registry.get(run.task)
     env_cfg, train_cfg = task_registry.get_cfgs(run.task)
     update_class_from_dict(env_cfg, run.config["env_cfg"])
+    if run.algorithm == "DAgger":  # the run's train config is the student's, not the task's PPO config
+        from legged_gym_style_configs.squid.student_config import SquidStudentCfg
+
+        train_cfg = SquidStudentCfg()
+        if not hasattr(env_cfg, "depth"):
+            raise ValueError(f"{run.run_dir} is a student run but task '{run.task}' has no depth camera")
+        env_cfg.depth.enable = True  # the student sees depth (distill.py enables it the same way)
     update_class_from_dict(train_cfg, run.config["train_cfg"])
     apply_play_changes(env_cfg, num_envs, play_device(device))
     apply_overrides(env_cfg, [o[len("env."):] for o in overrides or [] if o.startswith("env.")], "env")
     return spec.env_class(env_cfg), env_cfg, train_cfg
 
 
+class StudentPlayPolicy:
+    """The DAgger depth student as a play policy: ``policy(obs) -> actions`` carrying its GRU state.
+
+    ``reset(dones)`` zeroes the state of envs whose episode ended (call it after every ``env.step``), as the
+    DAgger rollouts and the evaluation do. Inputs: ``obs_groups`` (the student's 1-D groups, concatenated) and
+    ``depth_group`` (N, C, H, W) in the env's unit (TunnelRobot: augmented and normalised to [0, 1]).
+    """
+
+    def __init__(self, actor):
+        self.actor = actor  # squid.eval.policies.StudentActor: the student and its hidden state
+        self.student = actor.student
+        self.obs_groups, self.depth_group = list(actor.groups), actor.depth_group
+
+    @property
+    def hidden(self) -> torch.Tensor:
+        """Return the current GRU state (layers, N, hidden)."""
+        return self.actor.hidden
+
+    def __call__(self, obs) -> torch.Tensor:
+        return self.actor(obs)
+
+    def reset(self, dones: torch.Tensor) -> None:
+        """Zero the GRU state of the envs marked in ``dones``."""
+        self.actor.reset(dones)
+
+    def inputs(self, obs) -> tuple[torch.Tensor, torch.Tensor]:
+        """Return (proprio (N, D), depth (N, C, H, W)) as the exported student takes them."""
+        return torch.cat([obs[g] for g in self.obs_groups], dim=-1), obs[self.depth_group]
+
+
+def load_student_policy(env, run: PlayRun) -> StudentPlayPolicy:
+    """Build the run's StudentPolicy from its config.json, load ``student_state_dict`` and wrap it for play."""
+    from squid.eval.policies import PolicyRun, StudentKind
+
+    try:
+        saved = torch.load(run.checkpoint, map_location="cpu", weights_only=False)
+    except Exception as exc:  # an empty or truncated file: say which one
+        raise ValueError(f"{run.checkpoint}: cannot read the student checkpoint ({exc})") from None
+    if not isinstance(saved, dict) or "student_state_dict" not in saved:
+        raise ValueError(f"{run.checkpoint} is not a DAgger student checkpoint (no student_state_dict)")
+    label = f"{os.path.basename(os.path.dirname(run.run_dir))}/{os.path.basename(run.run_dir)}"
+    kind = StudentKind(PolicyRun(label=label, run_dir=run.run_dir, checkpoint=run.checkpoint, config=run.config,
+                                 kind="student"))
+    return StudentPlayPolicy(kind.build(env))
+
+
 def load_play_policy(env, run: PlayRun, train_cfg):
-    """Return (runner, policy) with the run's checkpoint loaded; the policy maps observations to actions."""
+    """Return (runner, policy) with the run's checkpoint loaded; the policy maps observations to actions.
+
+    For a student run the runner is None and the policy a ``StudentPlayPolicy`` (call ``policy.reset(dones)``
+    after each step).
+    """
     if run.algorithm == "DAgger":
-        # Hook for students: build the DAgger runner from run.config["train_cfg"] here once it exists, and
-        # return its student (depth encoder + MLP) as the policy; export then needs its own wrapper.
-        raise NotImplementedError(
-            f"{run.run_dir} is a student (DAgger) run; play for students is not implemented yet "
-            "(squid/utils/play.py: load_play_policy)")
+        return None, load_student_policy(env, run)
     if run.algorithm != "PPO":
         raise ValueError(f"{run.run_dir}: unknown algorithm '{run.algorithm}' in config.json")
     from rsl_rl.runners import OnPolicyRunner
@@ -106,9 +189,19 @@ def policy_input(policy, obs) -> torch.Tensor:
     return torch.cat([obs[g] for g in policy.obs_groups], dim=-1)
 
 
-def export_policy(runner, run_dir: str) -> dict[str, str]:
-    """Export the policy as TorchScript and ONNX into ``<run>/exported/``; return their paths."""
+def export_policy(runner, run_dir: str, policy=None) -> dict[str, str]:
+    """Export the policy as TorchScript and ONNX into ``<run>/exported/``; return their paths.
+
+    Experts: ``policy.pt`` / ``policy.onnx`` (flat observation in, actions out). Students (``policy`` a
+    ``StudentPlayPolicy``): ``squid.distill.export.export_student``'s ``student.pt`` / ``student.onnx`` /
+    ``export.json``, (proprio, depth, h_in) -> (actions, h_out), checked there over a 50-step sequence.
+    """
     out = os.path.join(run_dir, EXPORT_DIR)
+    if isinstance(policy, StudentPlayPolicy):
+        from squid.distill.export import export_student
+
+        report = export_student(policy.student, out)
+        return {"jit": report["torchscript"], "onnx": report["onnx"]}
     runner.export_policy_to_jit(out, filename="policy.pt")
     runner.export_policy_to_onnx(out, filename="policy.onnx")
     return {"jit": os.path.join(out, "policy.pt"), "onnx": os.path.join(out, "policy.onnx")}
@@ -120,6 +213,8 @@ def check_exported_policy(policy, paths: dict[str, str], obs, atol: float = EXPO
     import onnx
     from onnx.reference import ReferenceEvaluator
 
+    if isinstance(policy, StudentPlayPolicy):
+        return check_exported_student(policy, paths, obs, atol)
     with torch.inference_mode():
         expected = policy(obs).detach().cpu().numpy()
         x = policy_input(policy, obs).detach().cpu()
@@ -133,6 +228,45 @@ def check_exported_policy(policy, paths: dict[str, str], obs, atol: float = EXPO
     bad = {k: v for k, v in errors.items() if not v <= atol}
     if bad:
         raise RuntimeError(f"exported policy differs from the PyTorch policy by {bad} (atol {atol}): {paths}")
+    return errors
+
+
+def check_exported_student(policy: StudentPlayPolicy, paths: dict[str, str], obs, atol: float = EXPORT_ATOL,
+                           num_steps: int = 3) -> dict[str, float]:
+    """Step the exported student and the PyTorch one ``num_steps`` times on the env's observations, per env.
+
+    Each env row runs as a batch of 1 (the export's fixed batch) with its own GRU state carried through the
+    steps, so the state path is checked on real depth images too. Returns max |exported - PyTorch| over
+    actions and states per format; raises beyond ``atol``.
+    """
+    import warnings
+
+    import numpy as np
+
+    from squid.distill.export import _onnx_runner
+
+    model = policy.student.export_copy()
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", DeprecationWarning)
+        jit = torch.jit.load(paths["jit"], map_location="cpu")
+    onnx_step = _onnx_runner(paths["onnx"])
+    proprio, depth = (t.detach().cpu().float() for t in policy.inputs(obs))
+    errors = {"jit": 0.0, "onnx": 0.0}
+    with torch.inference_mode():
+        for i in range(proprio.shape[0]):
+            p, d = proprio[i:i + 1], depth[i:i + 1]
+            h_ref = h_jit = model.initial_hidden(1, "cpu")
+            h_onnx = h_ref.numpy()
+            for _ in range(int(num_steps)):
+                a_ref, h_ref = model(p, d, h_ref)
+                a_jit, h_jit = jit(p, d, h_jit)
+                a_onnx, h_onnx = onnx_step(p.numpy(), d.numpy(), h_onnx)
+                errors["jit"] = max(errors["jit"], float((a_jit - a_ref).abs().max()), float((h_jit - h_ref).abs().max()))
+                errors["onnx"] = max(errors["onnx"], float(np.abs(a_onnx - a_ref.numpy()).max()),
+                                     float(np.abs(h_onnx - h_ref.numpy()).max()))
+    bad = {k: v for k, v in errors.items() if not v <= atol}
+    if bad:
+        raise RuntimeError(f"exported student differs from the PyTorch student by {bad} (atol {atol}): {paths}")
     return errors
 
 
@@ -154,17 +288,24 @@ def tap_reward_terms(env) -> dict[str, torch.Tensor]:
     return terms
 
 
+def reward_terms_of(env) -> dict[str, torch.Tensor]:
+    """Return the dict of this step's scaled reward terms: ``env.reward_terms`` if the env keeps one, else tapped."""
+    terms = getattr(env, "reward_terms", None)
+    return terms if isinstance(terms, dict) else tap_reward_terms(env)
+
+
 def play(args) -> dict:
     """Play a run as the arguments say; return the paths written (``rrd``, ``jit``, ``onnx``) and errors."""
     from squid.viz.rerun_logger import RerunPlayLogger, open_recording
 
-    run = find_play_run(args.task, args.load_run, args.checkpoint)
+    run = find_play_run(args.task, args.load_run, args.checkpoint, getattr(args, "experiment_name", None))
     env, _, train_cfg = make_play_env(run, args.num_envs or 4, args.device, getattr(args, "overrides", None))
     runner, policy = load_play_policy(env, run, train_cfg)
     obs = env.get_observations()
-    result = {"run": run.run_dir, "checkpoint": run.checkpoint, "rrd": None, "url": None}
+    result = {"run": run.run_dir, "checkpoint": run.checkpoint, "task": run.task, "algorithm": run.algorithm,
+              "rrd": None, "url": None}
     if not getattr(args, "no_export", False):
-        result.update(export_policy(runner, run.run_dir))
+        result.update(export_policy(runner, run.run_dir, policy))
         result["export_error"] = check_exported_policy(policy, result, obs)
     save = args.save
     if save is None and not (args.spawn or args.serve):
@@ -174,10 +315,13 @@ def play(args) -> dict:
     result.update(info)
     logger = RerunPlayLogger(env, rec)
     logger.log_static()
-    terms = tap_reward_terms(env)
+    terms = reward_terms_of(env)
+    reset = getattr(policy, "reset", None)  # the student's GRU state is zeroed on done
     with torch.inference_mode():
         for _ in range(int(args.steps)):
             obs, rew, dones, extras = env.step(policy(obs))
+            if reset is not None:
+                reset(dones)
             logger.log_step(obs, rew, dones, extras, terms)
     if info["url"] is None:
         logger.close()  # writes the .rrd footer / hands the data to the spawned viewer

@@ -17,7 +17,8 @@ Entity paths (``<i>`` is the env index; ``ENTITY_PATHS`` lists the ones every en
   (static primitives in the body frame)
 * ``world/env_<i>/base_trajectory`` (LineStrips3D), ``.../foot_contacts``, ``.../body_collisions``,
   ``.../height_scan`` (Points3D)
-* ``depth/env_<i>/raw``, ``depth/env_<i>/augmented`` (DepthImage)
+* ``depth/env_<i>/raw`` (DepthImage [m]), ``depth/env_<i>/augmented`` (DepthImage in the policy's unit: TunnelRobot
+  gives it normalised to [0, 1] over the camera's range)
 * ``scalars/env_<i>/velocity/{lin_x,lin_y,yaw_rate}`` ([command, actual]), ``scalars/env_<i>/reward/<term>``,
   ``scalars/env_<i>/reward/total``, ``scalars/env_<i>/torques`` (one series per joint, N m),
   ``scalars/env_<i>/energy/{step,episode}`` [J], ``scalars/env_<i>/events`` (reset, time_out, reasons)
@@ -259,11 +260,13 @@ class RerunPlayLogger:
     def _log_depth(self, obs) -> None:
         """Log the raw depth image [m] and the augmented one the policy sees, when the env renders depth."""
         raw, aug = depth_images(self.env, obs)
+        cam = getattr(self.env, "depth_camera", None)
+        far = float(getattr(cam, "max_range", 0.0)) or (float(raw.max()) if raw is not None else 1.0)
         for i in range(self.detail_envs):
             if raw is not None:
-                self.rec.log(f"depth/env_{i}/raw", rr.DepthImage(raw[i], meter=1.0))
-            if aug is not None:
-                self.rec.log(f"depth/env_{i}/augmented", rr.DepthImage(aug[i], meter=1.0))
+                self.rec.log(f"depth/env_{i}/raw", rr.DepthImage(raw[i], meter=1.0, depth_range=(0.0, far)))
+            if aug is not None:  # in the policy's unit: TunnelRobot normalises it to [0, 1] over the camera range
+                self.rec.log(f"depth/env_{i}/augmented", rr.DepthImage(aug[i], meter=1.0, depth_range=(0.0, 1.0)))
 
     def _log_scalars(self, rewards, done: np.ndarray, extras: dict, reward_terms: dict) -> None:
         """Log commanded vs actual velocity, reward terms, torques, energy and reset events."""

@@ -140,7 +140,7 @@ def test_missing_run_or_checkpoint_is_a_clear_error(tiny_run, tmp_path, monkeypa
     monkeypatch.setenv("SQUID_LOGS_DIR", str(tmp_path / "empty"))
     with pytest.raises(FileNotFoundError, match="no runs of experiment 'go2_flat'"):
         find_play_run("go2_flat")
-    # a student run folder: found, but play says plainly that students are not supported yet
+    # a student run folder with a broken checkpoint: found, and play says plainly what is wrong
     student = tmp_path / "student"
     student.mkdir()
     cfg = json.loads((run_dir / "config.json").read_text())
@@ -149,5 +149,5 @@ def test_missing_run_or_checkpoint_is_a_clear_error(tiny_run, tmp_path, monkeypa
     (student / "model_0.pt").write_bytes(b"")
     run = find_play_run("go2_flat", load_run=str(student))
     assert run.algorithm == "DAgger"
-    with pytest.raises(NotImplementedError, match="student \\(DAgger\\) run"):
+    with pytest.raises(ValueError, match="cannot read the student checkpoint"):
         load_play_policy(None, run, None)
