@@ -28,3 +28,4 @@ task_registry.register("squid_gap", _TUNNEL_ENV, _tc.GapCfg, _tc.ppo_cfg("squid_
 task_registry.register("squid_mixed", _TUNNEL_ENV, _tc.MixedCfg, _tc.ppo_cfg("squid_mixed"))
 # V-RL baseline: one PPO agent on all four classes with the teacher observation space
 task_registry.register("squid_vrl", _TUNNEL_ENV, _tc.MixedCfg, _tc.ppo_cfg("squid_vrl"))
+task_registry.register("go2_posture", _lazy_env("squid.envs.posture.posture_robot", "PostureRobot"), *__import__("legged_gym_style_configs.go2.go2_posture_config", fromlist=["TASK"]).TASK)

@@ -219,3 +219,4 @@ class StudentKind(PolicyKind):
             raise ValueError(f"{who}: the checkpoint does not fit the env's depth image {tuple(depth.shape[1:])}: {e}") from e
         student.eval()
         return StudentActor(student, obs_cfg, env.num_envs, env.device)
+import squid.eval.hp_kind  # noqa: E402,F401  registers the "hp" kind (HP baseline, docs/HP_BASELINE.md)

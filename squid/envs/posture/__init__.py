@@ -1,0 +1,1 @@
+"""The HP baseline's low-level posture controller task (``go2_posture``)."""
