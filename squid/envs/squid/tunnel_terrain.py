@@ -35,10 +35,34 @@ def oriented_boxes(vertices: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.nda
 
 
 def _quat_xyzw(rot: np.ndarray) -> np.ndarray:
-    """Convert rotation matrices (P, 3, 3) to xyzw quaternions (P, 4)."""
-    from scipy.spatial.transform import Rotation
-
-    return Rotation.from_matrix(rot).as_quat()  # scipy returns x, y, z, w
+    """Convert proper rotation matrices (P, 3, 3) to unit xyzw quaternions (P, 4) (Shepperd's method)."""
+    m = rot
+    tr = m[:, 0, 0] + m[:, 1, 1] + m[:, 2, 2]
+    cand = np.stack([tr, m[:, 0, 0], m[:, 1, 1], m[:, 2, 2]], axis=1)
+    k = np.argmax(cand, axis=1)  # pivot on the largest component for numerical stability
+    q = np.zeros((len(m), 4))
+    for case in range(4):
+        i = k == case
+        if not i.any():
+            continue
+        r = m[i]
+        if case == 0:
+            w = np.sqrt(1.0 + tr[i]) * 2.0
+            q[i] = np.stack([(r[:, 2, 1] - r[:, 1, 2]) / w, (r[:, 0, 2] - r[:, 2, 0]) / w,
+                             (r[:, 1, 0] - r[:, 0, 1]) / w, 0.25 * w], axis=1)
+        elif case == 1:
+            x = np.sqrt(1.0 + r[:, 0, 0] - r[:, 1, 1] - r[:, 2, 2]) * 2.0
+            q[i] = np.stack([0.25 * x, (r[:, 0, 1] + r[:, 1, 0]) / x, (r[:, 0, 2] + r[:, 2, 0]) / x,
+                             (r[:, 2, 1] - r[:, 1, 2]) / x], axis=1)
+        elif case == 2:
+            y = np.sqrt(1.0 + r[:, 1, 1] - r[:, 0, 0] - r[:, 2, 2]) * 2.0
+            q[i] = np.stack([(r[:, 0, 1] + r[:, 1, 0]) / y, 0.25 * y, (r[:, 1, 2] + r[:, 2, 1]) / y,
+                             (r[:, 0, 2] - r[:, 2, 0]) / y], axis=1)
+        else:
+            z = np.sqrt(1.0 + r[:, 2, 2] - r[:, 0, 0] - r[:, 1, 1]) * 2.0
+            q[i] = np.stack([(r[:, 0, 2] + r[:, 2, 0]) / z, (r[:, 1, 2] + r[:, 2, 1]) / z, 0.25 * z,
+                             (r[:, 1, 0] - r[:, 0, 1]) / z], axis=1)
+    return q / np.linalg.norm(q, axis=1, keepdims=True)
 
 
 class TunnelTerrain:

@@ -52,3 +52,25 @@ def test_grouped_means_follow_the_last_finished_episode():
     assert abs(float(out["tunnel/circle/low/success"]) - 0.5) < 1e-6
     assert abs(float(out["tunnel/circle/high/success"]) - 1.0) < 1e-6
     assert "tunnel/gap/success" not in out
+
+
+def test_oriented_boxes_cover_a_tilted_panel_and_match_scipy_quaternions():
+    """A fitted box has the panel's extents and frame; our matrix->quaternion equals scipy's up to sign."""
+    import numpy as np
+    from scipy.spatial.transform import Rotation
+
+    from squid.envs.squid.tunnel_terrain import _quat_xyzw, oriented_boxes
+
+    rng = np.random.default_rng(0)
+    rots = Rotation.random(64, random_state=1)
+    q = _quat_xyzw(rots.as_matrix())
+    ref = rots.as_quat()
+    assert np.allclose(np.abs(np.sum(q * ref, axis=1)), 1.0, atol=1e-9)
+    corners = np.array([[sx, sy, sz] for sx in (-0.5, 0.5) for sy in (-0.2, 0.2) for sz in (-0.025, 0.025)])
+    rot = Rotation.from_euler("xyz", [0.3, -0.5, 1.1])
+    panel = rot.apply(corners) + [1.0, 2.0, 0.5]
+    c, quat, half = oriented_boxes(panel[None] + 1e-4 * rng.standard_normal((1, 8, 3)))
+    assert np.allclose(c[0], [1.0, 2.0, 0.5], atol=1e-3)
+    assert np.allclose(np.sort(half[0]), [0.025, 0.2, 0.5], atol=1e-3)
+    local = Rotation.from_quat(quat[0]).inv().apply(panel - c[0])
+    assert np.all(np.abs(local) <= half[0] + 1e-3), "every panel corner lies inside the fitted box"
