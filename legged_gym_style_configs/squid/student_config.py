@@ -92,5 +92,6 @@ class SquidStudentCfg(BaseConfig):
         checkpoint = -1  # -1 = latest model_<it>.pt
         logger = "tensorboard"
         tunnel_classes = ["triangle", "circle", "half_circle", "gap"]  # classes distilled; one teacher each
+        single_teacher = ""  # ablation: a class name (e.g. "circle") whose expert supervises every class
         teachers = []  # teacher checkpoints (distill.py --teachers resolves them and records them here)
         export_on_finish = True  # TorchScript + ONNX of the student in <run>/exported

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import glob
 import os
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 from squid.tunnels import TUNNEL_CLASSES
 from squid.utils.helpers import find_checkpoint, find_run, load_run_config
@@ -90,6 +90,15 @@ def _spec_from(path: str, named: bool, notes: list[str]) -> TeacherSpec | None:
         raise TeacherError(f"teacher {run_dir} has unknown tunnel class '{cls}'; known: {', '.join(TUNNEL_CLASSES)}")
     return TeacherSpec(cls, checkpoint, run_dir, str(config.get("task")), config.get("train_cfg") or {},
                        config.get("env_cfg") or {})
+
+
+def single_teacher_specs(patterns: list[str], teacher_class: str, tunnel_classes=TUNNEL_CLASSES,
+                         verbose: bool = True) -> list[TeacherSpec]:
+    """Return the ``teacher_class`` expert relabelled as the teacher of every class (the single-teacher ablation)."""
+    if teacher_class not in TUNNEL_CLASSES:
+        raise TeacherError(f"single teacher class '{teacher_class}' is unknown; known: {', '.join(TUNNEL_CLASSES)}")
+    (spec,) = resolve_teachers(patterns, [teacher_class], verbose=verbose)
+    return [replace(spec, tunnel_class=c) for c in tunnel_classes]
 
 
 def resolve_teachers(patterns: list[str], tunnel_classes=TUNNEL_CLASSES, verbose: bool = True) -> list[TeacherSpec]:

@@ -7,7 +7,7 @@ import re
 import sys
 
 from legged_gym_style_configs.squid.student_config import SquidStudentCfg
-from squid.distill.teacher_runs import resolve_teachers
+from squid.distill.teacher_runs import resolve_teachers, single_teacher_specs
 from squid.utils.config import class_to_dict
 from squid.utils.helpers import (
     apply_args, distributed_rank, find_checkpoint, find_run, get_args, load_run_config, new_run_dir, save_run_config,
@@ -63,7 +63,10 @@ def distill(args) -> str:
     if not teachers:
         raise SystemExit("[distill] no teachers: pass --teachers logs/<experiment>[/<run>] ... (globs ok)")
     rank = distributed_rank()[0] if getattr(args, "distributed", False) else 0
-    specs = resolve_teachers(teachers, list(r.tunnel_classes), verbose=rank == 0)
+    if r.single_teacher:  # ablation: one expert (the paper: the circle expert) supervises every class
+        specs = single_teacher_specs(teachers, r.single_teacher, list(r.tunnel_classes), verbose=rank == 0)
+    else:
+        specs = resolve_teachers(teachers, list(r.tunnel_classes), verbose=rank == 0)
     r.teachers = [s.checkpoint for s in specs]  # the resolved checkpoints, so the run can be repeated exactly
     for line in [f"teacher {s.tunnel_class:<12} {s.checkpoint} (task {s.task})" for s in specs] + [
             f"warning: {w}" for w in teacher_cfg_warnings(specs, class_to_dict(env_cfg))]:

@@ -101,3 +101,19 @@ def test_script_refuses_in_one_line(logs, monkeypatch):
         runpy.run_path(os.path.join(REPO, "squid", "scripts", "distill.py"), run_name="__main__")
     message = str(exit_info.value.code)
     assert message.startswith("[distill] no teacher for tunnel class 'triangle'") and "\n" not in message
+
+
+def test_single_teacher_ablation_labels_every_class_with_one_expert(logs):
+    """single_teacher='circle': every class gets the circle checkpoint, and routing returns its actions."""
+    from squid.distill.teacher_runs import single_teacher_specs
+
+    specs = single_teacher_specs([os.path.join(logs, "*")], "circle", verbose=False)
+    assert [s.tunnel_class for s in specs] == list(TUNNEL_CLASSES)
+    assert len({s.checkpoint for s in specs}) == 1 and "squid_circle" in specs[0].checkpoint
+    env = DummyTunnelEnv()
+    obs = env.get_observations()
+    teacher = build_multi_teacher(specs, obs, NUM_ACTIONS, "cpu")
+    circle = load_teacher(specs[1], obs, NUM_ACTIONS, "cpu")
+    torch.testing.assert_close(teacher(obs, obs["tunnel_class"]), circle(obs))
+    with pytest.raises(TeacherError, match="hexagon"):
+        single_teacher_specs([os.path.join(logs, "*")], "hexagon", verbose=False)
