@@ -94,6 +94,7 @@ class NewtonScene:
             nconmax=int(cfg.sim.nconmax),
             njmax=int(cfg.sim.njmax),
         )
+        self._quiet_iteration_warnings()
         # explicit capacities: Newton's estimates scale with (robot + static shapes)^2 per world, which for a grid
         # of ~10k tunnel panels exceeds 2^31 entries; real candidates are a few hundred per world
         self.pipeline = newton.CollisionPipeline(
@@ -123,6 +124,19 @@ class NewtonScene:
         self.abs_torque_dt = wp.zeros((n, j), dtype=wp.float32, device=self.device)
         self.graph = None
         self.use_graph = bool(cfg.sim.use_cuda_graph)
+
+    def _quiet_iteration_warnings(self) -> None:
+        """Stop MuJoCo-Warp's per-world printf when a solver or line search hits its iteration cap.
+
+        Hitting the cap is expected with 10/20 iterations and harmless (the overflow bitmask still records it);
+        printed from inside the kernels it floods the training log with thousands of lines per step.
+        Capacity overflows (contacts, constraints) keep their warnings and raise in the env.
+        """
+        import mujoco_warp as mjw
+
+        opt = self.solver.mjw_model.opt
+        quiet = int(mjw.OverflowType.ITERATIONS) | int(mjw.OverflowType.LS_ITERATIONS)
+        opt.warn_overflow = int(opt.warn_overflow) & ~quiet
 
     # ----------------------------------------------------------------------------------------- building
     def _build_robot(self) -> newton.ModelBuilder:
