@@ -6,8 +6,8 @@ import torch
 
 
 def quat_rotate_inverse(q: torch.Tensor, v: torch.Tensor) -> torch.Tensor:
-    """Rotate world vectors ``v`` (N, 3) into the frame of unit quaternions ``q`` (N, 4, xyzw)."""
-    q_vec, q_w = q[:, :3], q[:, 3:4]
+    """Rotate world vectors ``v`` (..., 3) into the frame of unit quaternions ``q`` (..., 4, xyzw), broadcast."""
+    q_vec, q_w = q[..., :3], q[..., 3:4]
     a = v * (2.0 * q_w**2 - 1.0)
     b = torch.cross(q_vec, v, dim=-1) * q_w * 2.0
     c = q_vec * (q_vec * v).sum(dim=-1, keepdim=True) * 2.0
@@ -15,8 +15,8 @@ def quat_rotate_inverse(q: torch.Tensor, v: torch.Tensor) -> torch.Tensor:
 
 
 def quat_rotate(q: torch.Tensor, v: torch.Tensor) -> torch.Tensor:
-    """Rotate body-frame vectors ``v`` (N, 3) into the world by unit quaternions ``q`` (N, 4, xyzw)."""
-    q_vec, q_w = q[:, :3], q[:, 3:4]
+    """Rotate body-frame vectors ``v`` (..., 3) into the world by unit quaternions ``q`` (..., 4, xyzw), broadcast."""
+    q_vec, q_w = q[..., :3], q[..., 3:4]
     a = v * (2.0 * q_w**2 - 1.0)
     b = torch.cross(q_vec, v, dim=-1) * q_w * 2.0
     c = q_vec * (q_vec * v).sum(dim=-1, keepdim=True) * 2.0

@@ -203,9 +203,10 @@ class LeggedRobot(LeggedRewards, VecEnv):
         q, qd = self.joint_q, self.joint_qd
         self.base_pos = q[:, 0:3]
         self.base_quat = q[:, 3:7]
-        self.base_lin_vel = quat_rotate_inverse(self.base_quat, qd[:, 0:3])
-        self.base_ang_vel = quat_rotate_inverse(self.base_quat, qd[:, 3:6])
-        self.projected_gravity = quat_rotate_inverse(self.base_quat, self.gravity_dir)
+        # one batched rotation of (linear velocity, angular velocity, gravity) instead of three
+        world = torch.stack([qd[:, 0:3], qd[:, 3:6], self.gravity_dir], dim=1)
+        local = quat_rotate_inverse(self.base_quat.unsqueeze(1), world)
+        self.base_lin_vel, self.base_ang_vel, self.projected_gravity = local.unbind(dim=1)
         self.dof_pos = q[:, 7:]
         self.dof_vel = qd[:, 6:]
         self.base_height = self.base_pos[:, 2] - self.env_origins[:, 2]
@@ -267,16 +268,16 @@ class LeggedRobot(LeggedRewards, VecEnv):
         self.joint_q.copy_(torch.where(m, q, self.joint_q))
         self.joint_qd.copy_(torch.where(m, qd, self.joint_qd))
         self.scene.reset_worlds(wp.from_torch(mask.contiguous(), dtype=wp.bool))
-        keep = (~mask).float().unsqueeze(-1)
-        self.actions *= keep
-        self.last_actions *= keep
-        self.last_dof_vel *= keep
-        self.feet_air_time *= keep
+        keep = (~mask).float()
+        keep2 = keep.unsqueeze(-1)
+        self.actions.mul_(keep2)
+        self.last_actions.mul_(keep2)
+        self.last_dof_vel.mul_(keep2)
+        self.feet_air_time.mul_(keep2)
         self.last_foot_contact &= ~m
-        self.episode_length_buf *= ~mask
-        self.energy_buf *= ~mask
-        for name in self.episode_sums:
-            self.episode_sums[name] *= ~mask
+        self.episode_length_buf.mul_(keep.long())
+        self.energy_buf.mul_(keep)
+        self._episode_sums.mul_(keep2)
         self._resample_commands(mask)
 
     def _spawn_position(self) -> torch.Tensor:
@@ -297,18 +298,14 @@ class LeggedRobot(LeggedRewards, VecEnv):
 
     def _episode_extras(self, done: torch.Tensor) -> dict:
         """Return per-episode means over each env's last finished episode (rolling, host-sync free)."""
-        extras = {"episode": {}}
-        for name, total in self.episode_sums.items():
-            self.last_episode[name] = torch.where(done, total / self.max_episode_length_s, self.last_episode[name])
-        for reason, flag in self.termination_reasons.items():
-            key = f"termination_{reason}"
-            self.last_episode[key] = torch.where(done, flag.float(), self.last_episode[key])
-        self.last_episode["energy_per_s"] = torch.where(
-            done, self.energy_buf / torch.clamp(self.episode_length_buf * self.step_dt, min=self.step_dt),
-            self.last_episode["energy_per_s"],
-        )
+        duration = torch.clamp(self.episode_length_buf * self.step_dt, min=self.step_dt)
+        figures = torch.cat([
+            self._episode_sums / self.max_episode_length_s,
+            torch.stack([f.float() for f in self.termination_reasons.values()], dim=-1),
+            (self.energy_buf / duration).unsqueeze(-1),
+        ], dim=-1)
+        self._last_episode.copy_(torch.where(done.unsqueeze(-1), figures, self._last_episode))
         self.finished_once |= done
-        count = torch.clamp(self.finished_once.sum(), min=1)
-        for name, value in self.last_episode.items():
-            extras["episode"][name] = (value * self.finished_once).sum() / count
-        return extras
+        weight = self.finished_once.float()
+        means = (weight @ self._last_episode) / torch.clamp(weight.sum(), min=1.0)
+        return {"episode": {name: means[k] for k, name in enumerate(self.last_episode)}}

@@ -25,10 +25,14 @@ class LeggedRewards:
                 known = sorted(k[len("_reward_"):] for k in dir(self) if k.startswith("_reward_"))
                 raise ValueError(f"reward scale '{name}' has no _reward_{name} method (known terms: {known})")
             self.reward_scales[name] = float(scale) * self.step_dt
-        self.episode_sums = {name: torch.zeros(self.num_envs, device=self.device) for name in self.reward_scales}
+        # one (N, K) matrix with per-term column views: resets and means are one op each, not one per term
+        # (on the GPU every small op is a kernel launch, and they dominated the step time)
+        self._episode_sums = torch.zeros(self.num_envs, len(self.reward_scales), device=self.device)
+        self.episode_sums = {name: self._episode_sums[:, k] for k, name in enumerate(self.reward_scales)}
         self.reward_terms: dict[str, torch.Tensor] = {}
         keys = list(self.episode_sums) + [f"termination_{r}" for r in self.termination_reasons] + ["energy_per_s"]
-        self.last_episode = {k: torch.zeros(self.num_envs, device=self.device) for k in keys}
+        self._last_episode = torch.zeros(self.num_envs, len(keys), device=self.device)
+        self.last_episode = {k: self._last_episode[:, i] for i, k in enumerate(keys)}
         self.finished_once = torch.zeros(self.num_envs, dtype=torch.bool, device=self.device)
         self.overflow_seen = torch.zeros((), dtype=torch.bool, device=self.device)
 

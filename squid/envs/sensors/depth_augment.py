@@ -27,8 +27,10 @@ class DepthAugmentationCfg:
     noise: bool = True
     noise_std: float = 0.01  # m, range-independent part of the noise std
     noise_std_quadratic: float = 0.0  # 1/m, std grows as noise_std + noise_std_quadratic * depth^2 (stereo-like)
+    noise_std_linear: float = 0.0  # m/m, plus noise_std_linear * depth (time-of-flight / LiDAR-like)
     pixel_dropout: bool = True
     pixel_dropout_prob: float = 0.01  # probability that one pixel is dropped
+    pixel_dropout_per_m: float = 0.0  # 1/m, dropout probability grows as prob + per_m * depth (weak far returns)
     patch_dropout: bool = False
     patch_dropout_prob: float = 0.1  # probability that an image gets one dropped rectangle
     patch_size_min: tuple[int, int] = (2, 2)  # pixels (rows, cols)
@@ -39,24 +41,36 @@ class DepthAugmentationCfg:
 
 
 def add_gaussian_noise(
-    depth: torch.Tensor, std: float, std_quadratic: float = 0.0, generator: torch.Generator | None = None
+    depth: torch.Tensor, std: float, std_quadratic: float = 0.0, generator: torch.Generator | None = None,
+    std_linear: float = 0.0,
 ) -> torch.Tensor:
-    """Return depth (m) plus zero-mean Gaussian noise of std ``std + std_quadratic * depth**2`` (m)."""
+    """Return depth (m) plus zero-mean Gaussian noise of std ``std + std_linear * depth + std_quadratic * depth**2``."""
     _check_depth(depth)
     _check_nonnegative("std", std)
     _check_nonnegative("std_quadratic", std_quadratic)
+    _check_nonnegative("std_linear", std_linear)
     noise = torch.randn(depth.shape, generator=generator, device=depth.device, dtype=depth.dtype)
-    sigma = std + std_quadratic * depth * depth if std_quadratic > 0.0 else std
+    sigma = std
+    if std_linear > 0.0:
+        sigma = sigma + std_linear * depth.abs()
+    if std_quadratic > 0.0:
+        sigma = sigma + std_quadratic * depth * depth
     return depth + noise * sigma
 
 
 def drop_pixels(
-    depth: torch.Tensor, prob: float, fill_value: float = 0.0, generator: torch.Generator | None = None
+    depth: torch.Tensor, prob: float, fill_value: float = 0.0, generator: torch.Generator | None = None,
+    prob_per_m: float = 0.0,
 ) -> torch.Tensor:
-    """Return depth with each pixel independently set to ``fill_value`` (m) with probability ``prob``."""
+    """Return depth with each pixel independently set to ``fill_value`` (m) with probability ``prob``.
+
+    ``prob_per_m`` (1/m) makes missing returns range-dependent: probability ``min(prob + prob_per_m * depth, 1)``.
+    """
     _check_depth(depth)
     _check_probability("prob", prob)
-    drop = torch.rand(depth.shape, generator=generator, device=depth.device) < prob
+    _check_nonnegative("prob_per_m", prob_per_m)
+    u = torch.rand(depth.shape, generator=generator, device=depth.device)
+    drop = u < (prob + prob_per_m * depth.clamp(min=0.0)) if prob_per_m > 0.0 else u < prob
     return torch.where(drop, torch.full_like(depth, fill_value), depth)
 
 
@@ -126,7 +140,9 @@ class DepthAugmentation:
         _check_range(c.min_range, c.max_range)
         _check_nonnegative("noise_std", c.noise_std)
         _check_nonnegative("noise_std_quadratic", c.noise_std_quadratic)
+        _check_nonnegative("noise_std_linear", c.noise_std_linear)
         _check_probability("pixel_dropout_prob", c.pixel_dropout_prob)
+        _check_nonnegative("pixel_dropout_per_m", c.pixel_dropout_per_m)
         _check_probability("patch_dropout_prob", c.patch_dropout_prob)
         _check_size("patch_size_min", c.patch_size_min)
         _check_size("patch_size_max", c.patch_size_max)
@@ -151,10 +167,10 @@ class DepthAugmentation:
             raise ValueError(f"depth lives on {depth.device}, but the augmentation generator on {self.device}")
         c, g = self.cfg, self.generator
         out = depth
-        if c.noise and (c.noise_std > 0.0 or c.noise_std_quadratic > 0.0):
-            out = add_gaussian_noise(out, c.noise_std, c.noise_std_quadratic, generator=g)
-        if c.pixel_dropout and c.pixel_dropout_prob > 0.0:
-            out = drop_pixels(out, c.pixel_dropout_prob, self.fill_value, generator=g)
+        if c.noise and (c.noise_std > 0.0 or c.noise_std_quadratic > 0.0 or c.noise_std_linear > 0.0):
+            out = add_gaussian_noise(out, c.noise_std, c.noise_std_quadratic, generator=g, std_linear=c.noise_std_linear)
+        if c.pixel_dropout and (c.pixel_dropout_prob > 0.0 or c.pixel_dropout_per_m > 0.0):
+            out = drop_pixels(out, c.pixel_dropout_prob, self.fill_value, generator=g, prob_per_m=c.pixel_dropout_per_m)
         if c.patch_dropout and c.patch_dropout_prob > 0.0:
             out = drop_patches(out, c.patch_dropout_prob, c.patch_size_min, c.patch_size_max, self.fill_value, g)
         if c.normalize:  # normalising clamps to [min_range, max_range] first, so it implies clipping
@@ -162,6 +178,30 @@ class DepthAugmentation:
         elif c.clip:
             out = clip_depth(out, c.min_range, c.max_range)
         return out if out is not depth else depth.clone()
+
+
+NOISE_MODELS = ("default", "lidar")
+
+
+def noise_model_cfg(name: str = "default", max_range: float = 3.0) -> DepthAugmentationCfg:
+    """Return the augmentation of a named depth noise model (``depth.noise_model`` of the tunnel config).
+
+    "default": the training augmentation (DepthAugmentationCfg's defaults: 1 cm noise, 1 % pixel dropout).
+    "lidar": a depth image projected from a 4D LiDAR (the paper's real robot) as simulated here: range noise
+    1 cm + 0.5 cm per metre (2.5 cm at 3 m; ToF ranging error grows about linearly, unlike stereo's
+    quadratic growth), missing returns 2 % + 3 % per metre of range (11 % at 3 m: weak far and grazing returns),
+    and with probability 0.3 per image one dropped rectangle of up to 12 x 16 pixels (absorbent or occluded
+    regions), missing returns read 0 m like the driver's. The numbers are plausible choices, not measurements.
+    """
+    if name not in NOISE_MODELS:
+        raise ValueError(f"depth noise_model={name!r} is unknown; allowed: {', '.join(NOISE_MODELS)}")
+    if name == "default":
+        return DepthAugmentationCfg(max_range=float(max_range))
+    return DepthAugmentationCfg(
+        max_range=float(max_range), noise=True, noise_std=0.01, noise_std_linear=0.005,
+        pixel_dropout=True, pixel_dropout_prob=0.02, pixel_dropout_per_m=0.03,
+        patch_dropout=True, patch_dropout_prob=0.3, dropout_fill="zero",
+    )
 
 
 def _resolve_cfg(cfg) -> DepthAugmentationCfg:

@@ -31,37 +31,42 @@ class TunnelMetrics:
 
     def __init__(self, class_names: tuple[str, ...], num_envs: int, device: torch.device):
         self.class_names = class_names
-        self.last = {k: torch.zeros(num_envs, device=device) for k in METRICS}
+        self._last = torch.zeros(num_envs, len(METRICS), device=device)
+        self.last = {k: self._last[:, i] for i, k in enumerate(METRICS)}  # column views
         self.last_class = torch.zeros(num_envs, dtype=torch.long, device=device)
         self.last_band = torch.zeros(num_envs, dtype=torch.long, device=device)
         self.finished = torch.zeros(num_envs, dtype=torch.bool, device=device)
-        self.seen_classes: set[int] = set()
-
-    def record(self, done, success, time, distance, collisions, energy, tunnel_class, band, level) -> dict:
-        """Store the figures of envs that finished now; return the grouped means (tensors, no host sync)."""
-        figures = episode_figures(success, time, distance, collisions, energy)
-        for k, v in figures.items():
-            self.last[k] = torch.where(done, v, self.last[k])
-        self.last_class = torch.where(done, tunnel_class, self.last_class)
-        self.last_band = torch.where(done, band, self.last_band)
-        self.finished |= done
-        out = {"tunnel/mean_level": level.mean()}
-        for c, name in enumerate(self.class_names):
-            if not self.seen_classes or c in self.seen_classes:
-                in_class = self.finished & (self.last_class == c)
-                self._group(out, f"tunnel/{name}", in_class)
-                for b, band_name in enumerate(BANDS):
-                    self._group(out, f"tunnel/{name}/{band_name}", in_class & (self.last_band == b), ("success",))
-        return out
+        self.restrict_to(range(len(class_names)))
 
     def restrict_to(self, class_indices) -> None:
         """Log only these classes (an expert's env holds one class; skip empty groups of the others)."""
-        self.seen_classes = {int(c) for c in class_indices}
+        self.classes = sorted({int(c) for c in class_indices})
+        # group g = (class, band or all bands): rows of a one-hot matrix, so all means are one matmul
+        self.groups = [(c, None) for c in self.classes] + [(c, b) for c in self.classes for b in range(len(BANDS))]
+        dev = self._last.device
+        self._group_class = torch.tensor([c for c, _ in self.groups], device=dev)
+        self._group_band = torch.tensor([-1 if b is None else b for _, b in self.groups], device=dev)
 
-    def _group(self, out: dict, prefix: str, mask: torch.Tensor, keys=METRICS) -> None:
-        """Write the masked means of ``keys`` into ``out``; completion time averages successes only."""
-        count = torch.clamp(mask.sum(), min=1)
-        for k in keys:
-            m = mask & (self.last["success"] > 0) if k == "completion_time" else mask
-            out[f"{prefix}/{k}"] = (self.last[k] * m).sum() / torch.clamp(m.sum(), min=1) if k == "completion_time" \
-                else (self.last[k] * m).sum() / count
+    def record(self, done, success, time, distance, collisions, energy, tunnel_class, band, level) -> dict:
+        """Store the figures of envs that finished now; return the grouped means (tensors, no host sync)."""
+        figures = torch.stack(list(episode_figures(success, time, distance, collisions, energy).values()), dim=-1)
+        self._last.copy_(torch.where(done.unsqueeze(-1), figures, self._last))
+        self.last_class.copy_(torch.where(done, tunnel_class, self.last_class))
+        self.last_band.copy_(torch.where(done, band, self.last_band))
+        self.finished |= done
+        cls, bnd = self._group_class, self._group_band
+        member = (self.last_class.unsqueeze(-1) == cls) & ((bnd < 0) | (self.last_band.unsqueeze(-1) == bnd))
+        member = (member & self.finished.unsqueeze(-1)).float()  # (N, G)
+        sums = member.t() @ self._last  # (G, M)
+        counts = torch.clamp(member.sum(dim=0), min=1.0).unsqueeze(-1)
+        means = sums / counts
+        ok = member * self.last["success"].unsqueeze(-1)  # completion time averages successes only
+        t = METRICS.index("completion_time")
+        means[:, t] = (ok.t() @ self.last["completion_time"]) / torch.clamp(ok.sum(dim=0), min=1.0)
+        out = {"tunnel/mean_level": level.mean()}
+        for g, (c, b) in enumerate(self.groups):
+            prefix = f"tunnel/{self.class_names[c]}" + ("" if b is None else f"/{BANDS[b]}")
+            for k, name in enumerate(METRICS):
+                if b is None or name == "success":
+                    out[f"{prefix}/{name}"] = means[g, k]
+        return out

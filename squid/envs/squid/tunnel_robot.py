@@ -7,12 +7,15 @@ the tunnel terminations, the progress curriculum, and per-class, per-band episod
 
 from __future__ import annotations
 
+import math
+
 import torch
 import warp as wp
 
 from squid.envs.base.legged_robot import LeggedRobot
 from squid.envs.base.observations import ObsGroup, ObsTerm
-from squid.envs.sensors import DepthAugmentation, DepthAugmentationCfg, DepthCamera, HeightScanner
+from squid.envs.sensors import DepthAugmentation, DepthCamera, HeightScanner
+from squid.envs.sensors.depth_augment import noise_model_cfg
 from squid.envs.squid.curriculum import update_levels
 from squid.envs.squid.tunnel_metrics import TunnelMetrics
 from squid.envs.squid.tunnel_terrain import TunnelTerrain
@@ -57,7 +60,7 @@ class TunnelRobot(LeggedRobot):
                 mesh, self.num_envs, width=d.width, height=d.height, hfov_deg=d.hfov_deg, max_range=d.max_range,
                 pitch_down_deg=d.pitch_down_deg, device=s.device, bodies_per_world=s.bodies_per_world,
             )
-            aug = DepthAugmentationCfg(max_range=d.max_range)
+            aug = noise_model_cfg(getattr(d, "noise_model", "default"), d.max_range)  # "lidar": real-world scenarios
             if not d.augment:
                 aug.noise = aug.pixel_dropout = aug.patch_dropout = False
             self.depth_augmentation = DepthAugmentation(aug, device=self.device, seed=int(c.seed))
@@ -142,7 +145,7 @@ class TunnelRobot(LeggedRobot):
         tm = self.cfg.termination
         force = torch.linalg.vector_norm(self.contact_forces, dim=-1)
         contact = ((force > tm.body_force) & self.body_term_shapes).any(dim=-1)
-        tilt = self.projected_gravity[:, 2] > -torch.cos(torch.tensor(tm.max_tilt, device=self.device))
+        tilt = self.projected_gravity[:, 2] > -math.cos(tm.max_tilt)
         left = self.lateral_error > self.cfg.tunnel.max_lateral_error
         self.success_buf.copy_(self.progress >= self.course_length - self.cfg.tunnel.exit_margin)
         self.termination_reasons["contact"] = contact

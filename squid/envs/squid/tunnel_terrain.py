@@ -13,7 +13,7 @@ import torch
 import warp as wp
 
 import newton
-from squid.tunnels import TUNNEL_CLASSES, CourseOptions, make_grid
+from squid.tunnels import TUNNEL_CLASSES, CourseOptions, make_grid, make_scenario_grid
 from squid.tunnels.difficulty import BANDS, band_of
 
 
@@ -73,10 +73,16 @@ class TunnelTerrain:
         bands = tuple(tcfg.bands) if tcfg.bands else None  # evaluation: rows are Table II bands
         self.bands = bands
         options = CourseOptions(wall_thickness=float(tcfg.wall_thickness))
-        self.grid = make_grid(
-            classes, num_rows=int(tcfg.num_rows), num_cols=int(tcfg.num_cols), num_blocks=int(tcfg.num_blocks),
-            seed=int(tcfg.seed), spacing=float(tcfg.spacing), bands=bands, options=options,
-        )
+        self.scenario = str(getattr(tcfg, "scenario", "") or "")
+        if self.scenario:  # a real-world scenario: one row of its fixed course (tunnel_classes, rows, bands unused)
+            self.bands = None
+            self.grid = make_scenario_grid(self.scenario, num_cols=int(tcfg.num_cols), num_segments=int(tcfg.num_blocks),
+                                           spacing=float(tcfg.spacing), options=options)
+        else:
+            self.grid = make_grid(
+                classes, num_rows=int(tcfg.num_rows), num_cols=int(tcfg.num_cols), num_blocks=int(tcfg.num_blocks),
+                seed=int(tcfg.seed), spacing=float(tcfg.spacing), bands=bands, options=options,
+            )
         self.stance_half_width = float(tcfg.stance_half_width)
         self.collision = tcfg.collision
         self.contact_gap = float(tcfg.contact_gap)
@@ -124,14 +130,27 @@ class TunnelTerrain:
         lateral = np.stack([np.interp(s, cl.s, cl.lateral[:, k]) for k in range(3)], axis=1)
         lateral /= np.linalg.norm(lateral, axis=1, keepdims=True)
         best = np.full(len(s), -np.inf)
+        mid = 0.5 * (np.interp(s, cl.s, course.ceiling_height) - np.interp(s, cl.s, course.floor_height))
         for side in (-1.0, 1.0):
             origins = p + side * self.stance_half_width * lateral
             origins[:, 2] += 0.15  # start between the floor and the lowest ceiling
-            loc, ray, _ = course.mesh.ray.intersects_location(origins, np.tile([0.0, 0.0, -1.0], (len(s), 1)))
-            hit = np.full(len(s), -np.inf)
-            np.maximum.at(hit, ray, loc[:, 2])
+            hit = self._down_hits(course, origins)
+            miss = ~np.isfinite(hit)
+            if miss.any():  # a steep floor (a tilted triangle) rises above 0.15 m there: retry from mid-height
+                retry = p[miss] + side * self.stance_half_width * lateral[miss]
+                retry[:, 2] += mid[miss]
+                hit[miss] = self._down_hits(course, retry)
             best = np.maximum(best, hit)
         return best
+
+    @staticmethod
+    def _down_hits(course, origins: np.ndarray) -> np.ndarray:
+        """Return the highest hit z of vertical rays down from ``origins`` (-inf where a ray misses)."""
+        loc, ray, _ = course.mesh.ray.intersects_location(origins, np.tile([0.0, 0.0, -1.0], (len(origins), 1)))
+        hit = np.full(len(origins), -np.inf)
+        if len(ray):
+            np.maximum.at(hit, ray, np.asarray(loc).reshape(-1, 3)[:, 2])
+        return hit
 
     def add_to_builder(self, builder: newton.ModelBuilder) -> int:
         """Add the grid as static global shapes (body -1) to ``builder``; return the number of shapes."""
