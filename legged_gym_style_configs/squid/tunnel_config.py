@@ -34,6 +34,8 @@ class TunnelRobotCfg(Go2FlatCfg):
         max_init_level = 1  # envs start on rows 0..max_init_level
         centerline_points = 160  # resampled points per course for progress and heading
         max_lateral_error = 1.0  # [m] beyond this from the centerline an env has left its tunnel
+        scenario = ""  # a real-world scenario of squid.tunnels.SCENARIOS ("real_circle", "real_triangle",
+        # "real_gap"): one row of num_cols copies of its fixed course, num_blocks 1 m segments; "" = procedural
 
     class commands(Go2FlatCfg.commands):
         resampling_time = 1.0e9  # [s] one forward speed per episode
@@ -61,6 +63,7 @@ class TunnelRobotCfg(Go2FlatCfg):
         max_range = 3.0  # [m]
         pitch_down_deg = 10.0  # [deg] tilt towards the floor ahead
         augment = True
+        noise_model = "default"  # "default" (training augmentation) or "lidar" (missing returns, range noise)
 
     class termination:
         max_tilt = 1.2  # [rad] roll or pitch beyond this ends the episode

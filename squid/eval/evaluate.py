@@ -9,6 +9,9 @@ import time
 
 from squid import SQUID_ROOT_DIR
 from squid.tunnels import BANDS, TUNNEL_CLASSES
+from squid.tunnels.scenarios import SCENARIOS
+
+REALWORLD_TRIALS = 10  # squid.eval.scenarios.REALWORLD_TRIALS (not imported here: that pulls in torch)
 
 ABLATION_SWITCHES = {  # how each Table IV ablation run is made; evaluation treats them as any other policy
     "two_layer_map": "train.py --task=squid_<class> env.height_scan.ceiling_layer=True (216-value floor+ceiling scan)",
@@ -25,7 +28,10 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     p.add_argument("--ablations", nargs="*", default=[], help="ablation runs, same syntax; compared with the first policy")
     p.add_argument("--classes", nargs="+", default=["all"], help=f"'all' or some of {', '.join(TUNNEL_CLASSES)}")
     p.add_argument("--bands", nargs="+", default=list(BANDS), choices=list(BANDS))
-    p.add_argument("--trials", type=int, default=50, help="trials per class x band (parallel envs)")
+    p.add_argument("--scenarios", nargs="+", default=[], metavar="NAME",
+                   help="real-world scenarios instead of class x band: 'all' or some of " + ", ".join(SCENARIOS))
+    p.add_argument("--trials", type=int, default=None,
+                   help=f"trials per class x band (default 50) or per scenario (default {REALWORLD_TRIALS})")
     p.add_argument("--seed", type=int, default=0, help="tunnel grid, env and trial seed")
     p.add_argument("--variants", type=int, default=10, help="course variants per band (grid columns), at most --trials")
     p.add_argument("--num_blocks", type=int, default=3, help="blocks (segments) per course")
@@ -47,6 +53,14 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     if unknown:
         p.error(f"unknown classes {unknown}; allowed: all, {', '.join(TUNNEL_CLASSES)}")
     args.classes = classes
+    args.scenarios = list(SCENARIOS) if args.scenarios == ["all"] else list(args.scenarios)
+    unknown = [s for s in args.scenarios if s not in SCENARIOS]
+    if unknown:
+        p.error(f"unknown scenarios {unknown}; allowed: all, {', '.join(SCENARIOS)}")
+    if args.trials is None:
+        args.trials = REALWORLD_TRIALS if args.scenarios else 50
+    if args.trials < 1:
+        p.error(f"--trials must be >= 1, got {args.trials}")
     return args
 
 
@@ -64,6 +78,8 @@ def evaluate(args, on_env=None) -> dict[str, str]:
     protocol = Protocol(classes=args.classes, bands=list(args.bands), trials=args.trials, seed=args.seed,
                         max_variants=args.variants, num_blocks=args.num_blocks, max_steps=args.max_steps,
                         num_envs_max=args.num_envs_max, device=args.device, overrides=list(args.overrides))
+    if getattr(args, "scenarios", None):
+        return _evaluate_scenarios(args, runs + ablations, protocol, on_env)
     t0, parts = time.time(), []
     for run in runs + ablations:
         for cls in protocol.classes:
@@ -79,6 +95,31 @@ def evaluate(args, on_env=None) -> dict[str, str]:
             "overrides": " ".join(protocol.overrides) or "none", "wall time [s]": round(time.time() - t0, 1),
             "host": platform.node()}
     paths = write_report(os.path.join(args.out_root, name), concat(parts), meta, [r.label for r in ablations], args.seed)
+    for k, v in paths.items():
+        print(f"[evaluate] {k}: {v}")
+    return paths
+
+
+def _evaluate_scenarios(args, runs, protocol, on_env=None) -> dict[str, str]:
+    """Run every policy on every named real-world scenario (squid.eval.scenarios) and write its report."""
+    from squid.eval.report import concat
+    from squid.eval.scenarios import run_scenario, write_scenario_report
+
+    t0, parts = time.time(), []
+    for run in runs:
+        for name in args.scenarios:
+            t1 = time.time()
+            parts.append(run_scenario(run, name, protocol, on_env=on_env))
+            print(f"[evaluate] {run.label} ({run.kind}) on scenario {name}: {time.time() - t1:.1f} s")
+    name = args.name or time.strftime("%Y-%m-%d_%H-%M-%S")
+    meta = {"name": name, "policies": ", ".join(f"{r.label} ({r.kind}: {r.checkpoint})" for r in runs),
+            "scenarios": ", ".join(f"{s} ({SCENARIOS[s].description})" for s in args.scenarios),
+            "protocol": "real-world: success = >= 80 % of the course length before a reset",
+            "trials per scenario": protocol.trials, "segments per course (1 m each)": protocol.num_blocks,
+            "depth noise model (students)": protocol.depth_noise_model, "seed": protocol.seed,
+            "device": protocol.device, "overrides": " ".join(protocol.overrides) or "none",
+            "wall time [s]": round(time.time() - t0, 1), "host": platform.node()}
+    paths = write_scenario_report(os.path.join(args.out_root, name), concat(parts), meta, args.seed)
     for k, v in paths.items():
         print(f"[evaluate] {k}: {v}")
     return paths

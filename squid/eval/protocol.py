@@ -20,6 +20,7 @@ from squid.tunnels import BANDS
 # sections the protocol owns; the rest (observations, control, init pose, sim) comes from the policy's own run
 PROTOCOL_SECTIONS = ("tunnel", "commands", "termination", "domain_rand")
 FAILURE_REASONS = ("contact", "orientation", "left_tunnel")
+SCENARIO_NCONMAX, SCENARIO_NJMAX = 256, 1024  # contact / constraint buffers per world of scenario envs
 
 
 @dataclass
@@ -36,6 +37,8 @@ class Protocol:
     num_envs_max: int | None = None  # split a class's trials over several env builds beyond this
     device: str = "cpu"
     overrides: list[str] = field(default_factory=list)  # env.<path>=value, applied to every evaluation env
+    scenario: str = ""  # a real-world scenario (squid.tunnels.SCENARIOS): its fixed course, bands = [scenario]
+    depth_noise_model: str = "lidar"  # depth.noise_model of scenario envs (students see the LiDAR-like depth)
 
 
 @dataclass
@@ -83,11 +86,20 @@ def eval_env_cfg(policy, kind, tunnel_class: str, layout: TrialLayout, protocol:
     env_cfg.noise.add_noise = False  # noise draws would depend on each policy's observation sizes
     env_cfg.domain_rand.push_robots = False
     kind.env_changes(env_cfg)
+    if protocol.scenario:  # before the overrides, which win (env.depth.noise_model=default, env.sim.nconmax=...)
+        if hasattr(env_cfg, "depth"):
+            env_cfg.depth.noise_model, env_cfg.depth.augment = protocol.depth_noise_model, True
+        # a Go2 jammed in the 0.20 m circle touches many wall panels: 96/384 overflows, so size the buffers up
+        env_cfg.sim.nconmax = max(int(env_cfg.sim.nconmax), SCENARIO_NCONMAX)
+        env_cfg.sim.njmax = max(int(env_cfg.sim.njmax), SCENARIO_NJMAX)
     apply_overrides(env_cfg, [o[len("env."):] for o in protocol.overrides if o.startswith("env.")], "env")
     t = env_cfg.tunnel  # layout-critical fields last: overrides cannot break the trial layout
     t.tunnel_classes, t.bands, t.num_cols, t.curriculum = [tunnel_class], list(layout.bands), layout.num_cols, False
     t.seed, t.num_blocks = int(protocol.seed), int(protocol.num_blocks)
     t.max_init_level = 0  # the env draws start rows up to this before assign_courses; one band has one row
+    t.scenario = protocol.scenario
+    if protocol.scenario:  # one row: the scenario's fixed course, its label is the layout's only "band"
+        t.bands, t.num_rows = [], 1
     env_cfg.seed = int(protocol.seed)
     env_cfg.env.num_envs = int(num_envs)
     env_cfg.sim.device = protocol.device

@@ -5,10 +5,11 @@ courses of rising difficulty, legged_gym-style grids, passability, USD export an
 Coordinates are metres, z up; a course runs along +x from its entry at the local origin.
 """
 
-from .course import Course, CourseOptions, Labels, make_course
+from .course import Course, CourseOptions, Labels, make_course, make_fixed_course
 from .difficulty import BANDS, DIFFICULTY_MAX, TABLE_II
-from .grid import TunnelGrid, make_grid
+from .grid import TunnelGrid, grid_of, make_grid
 from .pieces import ConvexPiece
+from .scenarios import SCENARIOS, Scenario, make_scenario_course, make_scenario_grid
 from .profiles import (
     TRIANGLE_EDGE_PER_L,
     TUNNEL_CLASSES,
@@ -23,5 +24,6 @@ from .profiles import (
 __all__ = [
     "BANDS", "DIFFICULTY_MAX", "TABLE_II", "TRIANGLE_EDGE_PER_L", "TUNNEL_CLASSES",
     "CircleProfile", "ConvexPiece", "Course", "CourseOptions", "GapProfile", "HalfCircleProfile", "Labels",
-    "Profile", "TriangleProfile", "TunnelGrid", "make_course", "make_grid", "make_profile",
+    "Profile", "SCENARIOS", "Scenario", "TriangleProfile", "TunnelGrid", "grid_of", "make_course", "make_fixed_course",
+    "make_grid", "make_profile", "make_scenario_course", "make_scenario_grid",
 ]

@@ -24,7 +24,7 @@ from . import difficulty as dif
 from .centerline import Centerline, integrate_centerline
 from .mesh import build_mesh, ring_vertices
 from .pieces import WALL_THICKNESS, ConvexPiece, build_pieces
-from .profiles import TRIANGLE_EDGE_PER_L, TUNNEL_CLASSES, Profile, check_tunnel_class
+from .profiles import PROFILE_TYPES, TRIANGLE_EDGE_PER_L, TUNNEL_CLASSES, Profile, check_tunnel_class, make_profile
 
 
 @dataclass
@@ -145,13 +145,20 @@ def make_course(
     seed: int = 0,
     num_blocks: int = 6,
     options: CourseOptions | None = None,
+    block_params: list[dict] | None = None,
 ) -> Course:
     """Generate a course of ``num_blocks`` blocks from (class, difficulty or band, seed).
 
     ``difficulty`` (Table I scale, 0..difficulty.DIFFICULTY_MAX[class]) is the hardest block's
     upper bound for training; ``band`` ("low", "medium", "high") draws every block from Table II
     for evaluation. With neither, the course spans the class's whole training range.
+    ``block_params`` (one dict of profile parameters per block) samples nothing: see
+    ``make_fixed_course``; the block count is then ``len(block_params)``.
     """
+    if block_params is not None:
+        if difficulty is not None or band is not None:
+            raise ValueError("block_params fixes every block: give no difficulty or band with it")
+        return make_fixed_course(tunnel_class, block_params, seed=seed, options=options)
     check_tunnel_class(tunnel_class)
     opt = (options or CourseOptions()).check()
     if difficulty is not None and band is not None:
@@ -172,9 +179,77 @@ def make_course(
     return _assemble(tunnel_class, profiles, pitches, turns, opt, seed, band, difficulty)
 
 
-def _sections(profiles, pitches, turns, opt):
+def make_fixed_course(
+    tunnel_class: str,
+    block_params: list[dict],
+    seed: int = 0,
+    slopes_deg: list[float] | None = None,
+    turns_deg: list[float] | None = None,
+    joined: bool | None = None,
+    options: CourseOptions | None = None,
+) -> Course:
+    """Build a course whose blocks have the given cross-section parameters: nothing is sampled.
+
+    ``block_params[k]`` holds block k's profile parameters (e.g. ``{"radius": 0.20}``, ``{"edge": 0.60,
+    "rotation_deg": 40.0}``, ``{"gap_width": 0.50}``; a triangle given by ``l`` gets the edge
+    ``options.triangle_edge_per_l * l``, one given by ``edge`` keeps that edge). Blocks are straight and level
+    unless ``slopes_deg`` (one pitch per block) or ``turns_deg`` (one yaw change per joint) say otherwise.
+    ``joined`` (default: True when every block has the same cross-section and there is no slope or turn) lays
+    the blocks end to end like the real testbed's modular segments: entry | block 1 | ... | block n | exit, no
+    passages; otherwise blocks are joined by the usual blending passages and lead-in/out. ``seed`` is recorded.
+    """
+    check_tunnel_class(tunnel_class)
+    opt = (options or CourseOptions()).check()
+    if isinstance(block_params, dict) or not 1 <= len(block_params) <= 64:
+        raise ValueError(f"block_params must be a list of 1..64 dicts (one per block), got {block_params!r}")
+    if not isinstance(seed, (int, np.integer)) or seed < 0:
+        raise ValueError(f"seed={seed!r} must be an integer >= 0")
+    n = len(block_params)
+    profiles = [_fixed_profile(tunnel_class, k, p, opt) for k, p in enumerate(block_params)]
+    pitches = _fixed_angles("slopes_deg", slopes_deg, n, opt.slope_max_deg)
+    turns = _fixed_angles("turns_deg", turns_deg, max(n - 1, 0), opt.turn_max_deg)
+    uniform = all(p == profiles[0] for p in profiles) and not pitches.any() and not turns.any()
+    joined = uniform if joined is None else bool(joined)
+    if joined and not uniform:
+        raise ValueError("joined=True lays blocks end to end, which needs one cross-section for every block and no "
+                         "slope or turn; use joined=False (blending passages) for these block_params")
+    return _assemble(tunnel_class, profiles, pitches, turns, opt, seed, None, None, joined=joined)
+
+
+def _fixed_profile(tunnel_class: str, k: int, params: dict, opt: CourseOptions) -> Profile:
+    """Return block k's profile from its explicit parameters, or raise ValueError naming the block."""
+    if not isinstance(params, dict):
+        raise ValueError(f"block_params[{k}]={params!r} must be a dict of profile parameters")
+    params = dict(params)
+    if tunnel_class == "triangle" and "edge_per_l" not in params and "l" in params:
+        params["edge_per_l"] = opt.triangle_edge_per_l
+    try:
+        return make_profile(tunnel_class, **params)
+    except TypeError as e:
+        fields = [f for f in PROFILE_TYPES[tunnel_class].__dataclass_fields__]
+        raise ValueError(f"block_params[{k}]={params!r}: {e}; allowed keys for {tunnel_class}: {fields}") from e
+
+
+def _fixed_angles(name: str, values, count: int, limit: float) -> np.ndarray:
+    """Return ``count`` angles (rad) from degrees (zeros when None), or raise ValueError on a bad length or value."""
+    if values is None:
+        return np.zeros(count)
+    values = np.asarray(values, dtype=float)
+    if values.shape != (count,):
+        raise ValueError(f"{name} needs {count} values, got {values.tolist()!r}")
+    if not np.all(np.isfinite(values)) or np.any(np.abs(values) > limit):
+        raise ValueError(f"{name}={values.tolist()!r} is outside the allowed range [-{limit}, {limit}] "
+                         "(CourseOptions.slope_max_deg / turn_max_deg)")
+    return np.deg2rad(values)
+
+
+def _sections(profiles, pitches, turns, opt, joined: bool = False):
     """Return the course sections as (kind, length, segments, pitch0, pitch1, turn, k0, k1)."""
     n = len(profiles)
+    if joined:  # modular segments end to end (one cross-section, level, straight): no passages
+        out = [("entry", opt.entry_length, 1, 0.0, 0.0, 0.0, 0, 0)]
+        out += [("block", opt.block_length, 1, 0.0, 0.0, 0.0, k, k) for k in range(n)]
+        return out + [("exit", opt.entry_length, 1, 0.0, 0.0, 0.0, n - 1, n - 1)]
     out = [("entry", opt.entry_length, 1, 0.0, 0.0, 0.0, 0, 0),
            ("lead_in", opt.lead_length, opt.passage_segments, 0.0, pitches[0], 0.0, 0, 0)]
     for k in range(n):
@@ -204,13 +279,13 @@ def _wrap(a):
     return (a + math.pi) % (2 * math.pi) - math.pi
 
 
-def _assemble(tunnel_class, profiles, pitches, turns, opt, seed, band, difficulty) -> Course:
+def _assemble(tunnel_class, profiles, pitches, turns, opt, seed, band, difficulty, joined=False) -> Course:
     angles = ring_angles(profiles, opt.base_angles)
     directions = np.stack([np.cos(angles), np.sin(angles)], axis=1)
     centers = np.array([p.center() for p in profiles])  # (n, 2)
     radii = np.array([p.radial(angles) for p in profiles])  # (n, K)
     block_d = np.array([dif.difficulty_of(p) for p in profiles])
-    sections = _sections(profiles, pitches, turns, opt)
+    sections = _sections(profiles, pitches, turns, opt, joined)
     # Rings: the first ring of every section is the last ring of the one before.
     s_list, blend, k0s, k1s, kinds, sec_ids = [0.0], [0.0], [0], [0], [], [0]
     s0 = 0.0

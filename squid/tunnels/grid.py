@@ -105,6 +105,20 @@ def make_grid(
     return TunnelGrid(courses, origins, class_index, level, difficulty, bands)
 
 
+def grid_of(courses: list[list[Course]], spacing: float = 1.0) -> TunnelGrid:
+    """Lay out given courses (rows x cols, e.g. fixed-parameter ones) as a grid, ``spacing`` (m) apart.
+
+    Row i is difficulty level i; a cell's difficulty is its course's hardest block (Table I scale).
+    """
+    if not courses or not courses[0] or any(len(row) != len(courses[0]) for row in courses):
+        raise ValueError("courses must be a non-empty rectangular list of rows of courses")
+    rows, cols = len(courses), len(courses[0])
+    class_index = np.array([[c.class_index for c in row] for row in courses], dtype=int)
+    difficulty = np.array([[max(b["difficulty"] for b in c.params) for c in row] for row in courses], dtype=float)
+    level = np.repeat(np.arange(rows)[:, None], cols, axis=1)
+    return TunnelGrid([list(r) for r in courses], _layout(courses, spacing), class_index, level, difficulty, None)
+
+
 def _layout(courses, spacing) -> np.ndarray:
     """Place entries so that no two courses' wall bounds overlap (x by row, y by column)."""
     lo = np.array([[_bounds(c)[0] for c in row] for row in courses])  # (rows, cols, 3) relative to entry

@@ -142,3 +142,44 @@ def test_functions_reject_bad_inputs():
         drop_patches(torch.ones(1, 4, 4), 0.5, (5, 5), (2, 2))
     with pytest.raises(ValueError, match="prob"):
         drop_pixels(torch.ones(1, 4, 4), 2.0)
+
+
+def test_linear_range_noise_and_range_dependent_dropout():
+    depth = torch.cat([torch.full((256, 1, 48, 32), 1.0), torch.full((256, 1, 48, 32), 3.0)], dim=-1)
+    out = add_gaussian_noise(depth, 0.01, generator=_gen(1), std_linear=0.02)
+    near, far = (out - depth)[..., :32].std().item(), (out - depth)[..., 32:].std().item()
+    assert near == pytest.approx(0.01 + 0.02 * 1.0, rel=0.02) and far == pytest.approx(0.01 + 0.02 * 3.0, rel=0.02)
+    dropped = drop_pixels(depth, 0.02, 0.0, generator=_gen(2), prob_per_m=0.03) == 0.0
+    assert dropped[..., :32].float().mean().item() == pytest.approx(0.05, abs=0.002)
+    assert dropped[..., 32:].float().mean().item() == pytest.approx(0.11, abs=0.003)
+    capped = drop_pixels(depth, 0.5, 0.0, generator=_gen(3), prob_per_m=1.0) == 0.0  # probability capped at 1
+    assert bool(capped[..., 32:].all())
+    with pytest.raises(ValueError, match="prob_per_m"):
+        drop_pixels(depth, 0.1, prob_per_m=-1.0)
+    with pytest.raises(ValueError, match="std_linear"):
+        add_gaussian_noise(depth, 0.01, std_linear=-0.1)
+
+
+def test_noise_models_default_and_lidar():
+    from squid.envs.sensors.depth_augment import noise_model_cfg
+
+    assert noise_model_cfg("default", 2.5) == DepthAugmentationCfg(max_range=2.5)
+    lidar = noise_model_cfg("lidar", 3.0)
+    assert lidar.max_range == 3.0 and lidar.noise_std_linear > 0 and lidar.pixel_dropout_per_m > 0
+    assert lidar.patch_dropout and lidar.dropout_fill == "zero"
+    depth = torch.cat([torch.full((64, 1, 48, 32), 0.5), torch.full((64, 1, 48, 32), 2.9)], dim=-1)
+    cfg = DepthAugmentationCfg(**{**lidar.__dict__, "patch_dropout": False, "normalize": False, "clip": False})
+    out = DepthAugmentation(cfg, seed=0)(depth)
+    missing = out == 0.0
+    near, far = missing[..., :32].float().mean().item(), missing[..., 32:].float().mean().item()
+    assert near == pytest.approx(0.02 + 0.03 * 0.5, abs=0.004) and far == pytest.approx(0.02 + 0.03 * 2.9, abs=0.006)
+    kept = ~missing
+    err_near = (out - depth)[..., :32][kept[..., :32]].std().item()
+    err_far = (out - depth)[..., 32:][kept[..., 32:]].std().item()
+    assert err_far > 1.5 * err_near  # range-dependent noise
+    a = DepthAugmentation(lidar, seed=4)(depth)
+    assert torch.equal(a, DepthAugmentation(lidar, seed=4)(depth)) and a.min() >= 0.0 and a.max() <= 1.0
+    with pytest.raises(ValueError, match="noise_model"):
+        noise_model_cfg("sonar")
+    with pytest.raises(ValueError, match="pixel_dropout_per_m"):
+        DepthAugmentation({"pixel_dropout_per_m": -0.1})
