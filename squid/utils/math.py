@@ -39,3 +39,15 @@ def yaw_from_quat(q: torch.Tensor) -> torch.Tensor:
 def wrap_to_pi(angle: torch.Tensor) -> torch.Tensor:
     """Wrap angles [rad] into [-pi, pi)."""
     return torch.remainder(angle + torch.pi, 2.0 * torch.pi) - torch.pi
+
+
+def quat_mul(a: torch.Tensor, b: torch.Tensor) -> torch.Tensor:
+    """Return the Hamilton products a * b of xyzw quaternions (..., 4): rotate by b, then by a."""
+    ax, ay, az, aw = a.unbind(-1)
+    bx, by, bz, bw = b.unbind(-1)
+    return torch.stack([
+        aw * bx + ax * bw + ay * bz - az * by,
+        aw * by - ax * bz + ay * bw + az * bx,
+        aw * bz + ax * by - ay * bx + az * bw,
+        aw * bw - ax * bx - ay * by - az * bz,
+    ], dim=-1)

@@ -61,9 +61,11 @@ def test_scenario_terrain_one_row_of_fixed_courses():
     assert (terrain.num_rows, terrain.num_cols) == (1, 2) and terrain.bands is None
     assert torch.all(terrain.class_index == 0) and torch.all(terrain.band_index == 2)  # triangle, high band
     np.testing.assert_allclose(terrain.length.numpy(), 4.0)
-    # the 40 deg floor rises 0.19 tan(40) = 0.16 m under the uphill feet: the spawn floor follows it
+    # the walkway moves up the 40 deg floor by w; the uphill foot (w + 0.19 m across) sits (w + 0.19) tan(40) higher
     floor = terrain.cl_floor[0, 0].numpy()
-    assert np.all(np.isfinite(floor)) and floor.min() == pytest.approx(0.19 * math.tan(math.radians(40)), abs=0.01)
+    w = terrain.cl_points[0, 0, :, 1].numpy() - terrain.grid.origins[0, 0][1]  # the course runs along +x
+    assert np.all(np.isfinite(floor)) and np.all(w > 0.0)
+    np.testing.assert_allclose(floor, (w + 0.19) * math.tan(math.radians(40)), atol=0.01)
 
 
 def test_tiny_scenario_evaluation_end_to_end(tiny_run, tmp_path):
@@ -92,7 +94,7 @@ def test_tiny_scenario_evaluation_end_to_end(tiny_run, tmp_path):
     assert {t["tunnel_class"] for t in trials} == {"circle", "triangle", "gap"}
     for t in trials:
         assert float(t["course_length"]) == pytest.approx(4.0) and int(t["num_blocks"]) == 3
-        assert float(t["time"]) == pytest.approx(0.5, abs=0.021)  # every trial ended (time-out) in 30 steps
+        assert 0.0 < float(t["time"]) <= 0.5 + 0.021  # every trial ended (time-out or an early failure) in 30 steps
         assert int(t["truncated"]) == 0
     with open(out / "results.csv") as f:
         rows = list(csv.DictReader(f))

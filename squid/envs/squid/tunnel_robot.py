@@ -19,7 +19,7 @@ from squid.envs.sensors.depth_augment import noise_model_cfg
 from squid.envs.squid.curriculum import update_levels
 from squid.envs.squid.tunnel_metrics import TunnelMetrics
 from squid.envs.squid.tunnel_terrain import TunnelTerrain
-from squid.utils.math import quat_from_yaw, wrap_to_pi, yaw_from_quat
+from squid.utils.math import quat_from_yaw, quat_mul, wrap_to_pi, yaw_from_quat
 
 
 class TunnelRobot(LeggedRobot):
@@ -174,20 +174,30 @@ class TunnelRobot(LeggedRobot):
         ar = torch.arange(self.num_envs, device=self.device)
         self.env_origins = pts[ar, k]
         self.spawn_tangent = tang[ar, k]
-        room = t.cl_ceiling[self.levels, self.cols][ar, k] - t.cl_floor[self.levels, self.cols][ar, k]
+        cell = (self.levels, self.cols)
+        self.spawn_roll = t.cl_roll[cell][ar, k]
+        self.spawn_floor = t.cl_floor_mid[cell][ar, k]  # mid-stance floor: feet on both sides of a tilted floor
+        room = t.cl_ceiling[cell][ar, k] - t.cl_floor[cell][ar, k]
         self.spawn_height = torch.clamp(room - 0.08, max=self.cfg.tunnel.spawn_height)
-        self.spawn_floor = t.cl_floor[self.levels, self.cols][ar, k]
         super().reset_idx(mask)
 
     def _spawn_position(self) -> torch.Tensor:
-        """Return spawn positions on the centreline, ``spawn_height`` above the floor."""
+        """Return spawn positions ``spawn_height`` above the mid-stance floor along the (rolled) floor normal."""
         pos = self.env_origins.clone()
-        pos[:, 2] = self.spawn_floor + self.spawn_height
+        yaw = torch.atan2(self.spawn_tangent[:, 1], self.spawn_tangent[:, 0])
+        side = -torch.sin(self.spawn_roll) * self.spawn_height  # a floor rising to the left puts the base right
+        pos[:, 0] += -torch.sin(yaw) * side
+        pos[:, 1] += torch.cos(yaw) * side
+        pos[:, 2] = self.spawn_floor + self.spawn_height * torch.cos(self.spawn_roll)
         return pos
 
     def _spawn_rotation(self) -> torch.Tensor:
-        """Return spawn quaternions facing along the course tangent."""
-        return quat_from_yaw(torch.atan2(self.spawn_tangent[:, 1], self.spawn_tangent[:, 0]))
+        """Return spawn quaternions facing along the course tangent, rolled to a floor tilted across it."""
+        yaw = quat_from_yaw(torch.atan2(self.spawn_tangent[:, 1], self.spawn_tangent[:, 0]))
+        half = 0.5 * self.spawn_roll
+        zeros = torch.zeros_like(half)
+        roll = torch.stack([torch.sin(half), zeros, zeros, torch.cos(half)], dim=-1)
+        return quat_mul(yaw, roll)
 
     # ------------------------------------------------------------------------------------------ outputs
     def compute_observations(self):

@@ -98,15 +98,20 @@ class TunnelTerrain:
         r, c = self.num_rows, self.num_cols
         points, tangents, s_all = np.zeros((r, c, m, 3)), np.zeros((r, c, m, 3)), np.zeros((r, c, m))
         floor, ceiling = np.zeros((r, c, m)), np.zeros((r, c, m))
+        roll, floor_mid = np.zeros((r, c, m)), np.zeros((r, c, m))
         length, band = np.zeros((r, c)), np.zeros((r, c), dtype=np.int64)
         for i, j, course, origin in self.grid.placed():
             s = np.linspace(0.0, course.length, m)
-            p, t = course.centerline.sample(s)
+            _, t = course.centerline.sample(s)
+            walk, left, right, ceil = self._walkway(course, s)
             offset = np.asarray(origin) - np.asarray(course.entry)
-            points[i, j], tangents[i, j], s_all[i, j] = p + offset, t, s
-            floor[i, j] = np.maximum(np.interp(s, course.centerline.s, course.floor_height),
-                                     self._stance_floor(course, s)) + offset[2]
-            ceiling[i, j] = np.interp(s, course.centerline.s, course.ceiling_height) + offset[2]
+            points[i, j], tangents[i, j], s_all[i, j] = walk + offset, t, s
+            centre = np.interp(s, course.centerline.s, course.floor_height)
+            floor[i, j] = np.maximum(centre, np.maximum(left, right)) + offset[2]
+            # a floor tilted across the tunnel (rotated triangle) asks for a rolled spawn: feet on both sides
+            roll[i, j] = np.clip(np.arctan2(left - right, 2.0 * self.stance_half_width), -0.7, 0.7)
+            floor_mid[i, j] = np.maximum(centre, 0.5 * (left + right)) + offset[2]
+            ceiling[i, j] = ceil + offset[2]
             length[i, j] = course.length
             if self.bands is not None:
                 band[i, j] = BANDS.index(self.bands[i])
@@ -115,42 +120,60 @@ class TunnelTerrain:
         as_t = lambda a, dt=torch.float: torch.tensor(a, dtype=dt, device=self.device)  # noqa: E731
         self.cl_points, self.cl_tangents, self.cl_s = as_t(points), as_t(tangents), as_t(s_all)
         self.cl_floor, self.cl_ceiling, self.length = as_t(floor), as_t(ceiling), as_t(length)
+        self.cl_roll, self.cl_floor_mid = as_t(roll), as_t(floor_mid)
         self.class_index = as_t(self.grid.class_index, torch.long)
         self.band_index = as_t(band, torch.long)
         self.difficulty = as_t(self.grid.difficulty)
 
-    def _stance_floor(self, course, s: np.ndarray) -> np.ndarray:
-        """Return the highest floor [m, course frame] under the feet (+-stance_half_width) along ``s``.
+    def _walkway(self, course, s: np.ndarray):
+        """Return the walkway along ``s`` [course frame]: points, footholds' floor z (left, right) and ceiling z.
 
-        Curved floors (circle, triangle, trough) rise towards the walls, so spawning a robot at the centreline
-        floor height would put its feet inside the wall; the spawn and the floor clearance use this instead.
+        The walkway runs over the middle of the floor's lateral span, found by downward rays across the
+        tunnel (a ray counts only if it starts inside: its first hit is a floor face pointing up). For
+        symmetric sections it is the centreline; in a rotated triangle it moves onto the middle of the tilted
+        floor edge instead of the lowest vertex. Curved or tilted floors rise towards the walls, so spawning at
+        the centreline floor height would put feet inside the wall: the spawn uses the footholds instead.
         """
         cl = course.centerline
         p, _ = cl.sample(s)
         lateral = np.stack([np.interp(s, cl.s, cl.lateral[:, k]) for k in range(3)], axis=1)
         lateral /= np.linalg.norm(lateral, axis=1, keepdims=True)
-        best = np.full(len(s), -np.inf)
-        mid = 0.5 * (np.interp(s, cl.s, course.ceiling_height) - np.interp(s, cl.s, course.floor_height))
-        for side in (-1.0, 1.0):
-            origins = p + side * self.stance_half_width * lateral
-            origins[:, 2] += 0.15  # start between the floor and the lowest ceiling
-            hit = self._down_hits(course, origins)
-            miss = ~np.isfinite(hit)
-            if miss.any():  # a steep floor (a tilted triangle) rises above 0.15 m there: retry from mid-height
-                retry = p[miss] + side * self.stance_half_width * lateral[miss]
-                retry[:, 2] += mid[miss]
-                hit[miss] = self._down_hits(course, retry)
-            best = np.maximum(best, hit)
-        return best
+        floor_c = np.interp(s, cl.s, course.floor_height)
+        height = np.interp(s, cl.s, course.ceiling_height) - floor_c
+        mid = floor_c + 0.5 * height
+        offsets = np.linspace(-0.6, 0.6, 49)
+        inside = np.zeros((len(s), len(offsets)), dtype=bool)
+        for frac in (0.25, 0.5, 0.75):  # several heights: a tilted section is widest at different heights
+            grid = p[:, None, :] + offsets[None, :, None] * lateral[:, None, :]
+            grid[..., 2] = (floor_c + frac * height)[:, None]
+            hit = self._first_hit(course, grid.reshape(-1, 3), -1.0).reshape(len(s), len(offsets))
+            inside |= np.isfinite(hit)
+        lo = np.where(inside.any(1), np.where(inside, offsets, np.inf).min(1), 0.0)
+        hi = np.where(inside.any(1), np.where(inside, offsets, -np.inf).max(1), 0.0)
+        shift = 0.5 * (lo + hi)
+        walk = p + shift[:, None] * lateral
+        sides = []
+        for side in (1.0, -1.0):  # left (+lateral) first
+            feet = walk + side * self.stance_half_width * lateral
+            feet[:, 2] = mid
+            z = self._first_hit(course, feet, -1.0)
+            sides.append(np.where(np.isfinite(z), z, floor_c))  # an open side (gap void): the centre floor
+        up = walk.copy()
+        up[:, 2] = mid
+        ceiling = self._first_hit(course, up, 1.0)
+        ceiling = np.where(np.isfinite(ceiling), ceiling, np.interp(s, cl.s, course.ceiling_height))
+        return walk, sides[0], sides[1], ceiling
 
     @staticmethod
-    def _down_hits(course, origins: np.ndarray) -> np.ndarray:
-        """Return the highest hit z of vertical rays down from ``origins`` (-inf where a ray misses)."""
-        loc, ray, _ = course.mesh.ray.intersects_location(origins, np.tile([0.0, 0.0, -1.0], (len(origins), 1)))
-        hit = np.full(len(origins), -np.inf)
-        if len(ray):
-            np.maximum.at(hit, ray, np.asarray(loc).reshape(-1, 3)[:, 2])
-        return hit
+    def _first_hit(course, origins: np.ndarray, direction: float) -> np.ndarray:
+        """Return the z of each vertical ray's first hit on an inner face seen from inside (nan otherwise)."""
+        dirs = np.tile([0.0, 0.0, direction], (len(origins), 1))
+        tri, ray, loc = course.mesh.ray.intersects_id(origins, dirs, multiple_hits=False, return_locations=True)
+        out = np.full(len(origins), np.nan)
+        # inner faces point into the pathway: seen from inside, a floor faces up, a ceiling faces down
+        facing = course.mesh.face_normals[tri, 2] * direction < 0.0
+        out[ray[facing]] = np.asarray(loc).reshape(-1, 3)[facing, 2]
+        return out
 
     def add_to_builder(self, builder: newton.ModelBuilder) -> int:
         """Add the grid as static global shapes (body -1) to ``builder``; return the number of shapes."""

@@ -74,3 +74,16 @@ def test_oriented_boxes_cover_a_tilted_panel_and_match_scipy_quaternions():
     assert np.allclose(np.sort(half[0]), [0.025, 0.2, 0.5], atol=1e-3)
     local = Rotation.from_quat(quat[0]).inv().apply(panel - c[0])
     assert np.all(np.abs(local) <= half[0] + 1e-3), "every panel corner lies inside the fitted box"
+
+
+def test_quat_mul_composes_yaw_after_roll():
+    """quat_mul(yaw, roll) maps body +y to the rolled-then-yawed direction (hand-checked)."""
+    import math
+
+    from squid.utils.math import quat_from_yaw, quat_mul, quat_rotate
+
+    roll = torch.tensor([[math.sin(0.25), 0.0, 0.0, math.cos(0.25)]])  # 0.5 rad about x
+    q = quat_mul(quat_from_yaw(torch.tensor([math.pi / 2])), roll)
+    y_body = quat_rotate(q, torch.tensor([[0.0, 1.0, 0.0]]))
+    # roll lifts +y to (0, cos .5, sin .5); yaw 90 deg turns it to (-cos .5, 0, sin .5)
+    torch.testing.assert_close(y_body, torch.tensor([[-math.cos(0.5), 0.0, math.sin(0.5)]]), atol=1e-6, rtol=0)

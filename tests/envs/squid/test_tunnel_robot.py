@@ -193,3 +193,36 @@ def test_class_labels_match_the_courses_in_a_mixed_grid():
         course = env.terrain.grid.courses[int(env.levels[i])][int(env.cols[i])]
         assert TUNNEL_CLASSES[int(labels[i])] == course.tunnel_class
     assert sorted(TUNNEL_CLASSES[int(c)] for c in labels) == sorted(TUNNEL_CLASSES)
+
+
+def test_spawn_rolls_to_a_floor_tilted_across_the_tunnel():
+    """In the 40-degree real-world triangle the robot spawns rolled to the line joining its two footholds.
+
+    The footholds +-0.19 m either side of the centreline lie on the 40-degree edge and on the 20-degree edge that
+    meets it at the lowest vertex, so the roll is measured independently with trimesh casts at the spawn point.
+    """
+    from squid.envs.squid.tunnel_robot import TunnelRobot
+
+    cfg = _cfg("squid_triangle", num_envs=1, scenario="real_triangle", num_rows=1, num_blocks=3)
+    cfg.depth.enable = False
+    env = TunnelRobot(cfg)
+    course = env.terrain.grid.courses[0][0]
+    offset = env.terrain.grid.origins[0, 0] - course.entry
+    _, t = course.centerline.sample(cfg.tunnel.spawn_s)
+    left = np.array([-t[0, 1], t[0, 0], 0.0]) / np.linalg.norm(t[0, :2])
+    walk = env.env_origins[0].numpy() - offset  # the walkway point the robot spawns over
+    assert 0.05 < float(np.dot(walk, left)) < 0.25, "the walkway sits on the middle of the tilted floor edge"
+    mid = 0.5 * np.interp(cfg.tunnel.spawn_s, course.centerline.s, course.ceiling_height)
+    origins = np.stack([walk + 0.19 * left, walk - 0.19 * left])
+    origins[:, 2] = mid
+    loc, ray, _ = course.mesh.ray.intersects_location(origins, np.tile([0.0, 0.0, -1.0], (2, 1)))
+    z = [max(loc[ray == k, 2]) for k in (0, 1)]
+    expected = np.arctan2(z[0] - z[1], 0.38)
+    assert abs(expected) > np.deg2rad(15.0), "the floor under the feet is clearly tilted"
+    assert abs(float(env.spawn_roll[0]) - expected) < 0.03
+    gravity_y = float(env.projected_gravity[0, 1])
+    assert abs(gravity_y + np.sin(expected)) < 0.05, "the base is rolled at spawn (left side up: g_y = -sin roll)"
+    for _ in range(10):
+        env.step(torch.zeros(1, env.num_actions))
+    assert torch.isfinite(env.base_pos).all()
+    assert float(env.lateral_error[0]) < 0.3, "the robot stays inside the tilted triangle after spawning"
