@@ -122,6 +122,7 @@ class NewtonScene:
         self.torque_limit = wp.array(np.tile(self.torque_limit_np, (n, 1)), dtype=wp.float32, device=self.device)
         self.torque = wp.zeros((n, j), dtype=wp.float32, device=self.device)
         self.abs_torque_dt = wp.zeros((n, j), dtype=wp.float32, device=self.device)
+        self._world_mask_buf = wp.zeros(n + 1, dtype=wp.bool, device=self.device)  # last entry: world -1
         self.graph = None
         self.use_graph = bool(cfg.sim.use_cuda_graph)
 
@@ -261,8 +262,6 @@ class NewtonScene:
 
     def _world_mask(self, mask: wp.array) -> wp.array:
         """Extend a per-env mask by the global world's entry (False), as SolverMuJoCo.reset wants."""
-        if not hasattr(self, "_world_mask_buf"):
-            self._world_mask_buf = wp.zeros(self.num_envs + 1, dtype=wp.bool, device=self.device)
         wp.copy(self._world_mask_buf, mask, count=self.num_envs)
         return self._world_mask_buf
 

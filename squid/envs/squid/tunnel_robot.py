@@ -30,6 +30,8 @@ class TunnelRobot(LeggedRobot):
         self.num_envs = int(cfg.env.num_envs)
         tc = cfg.tunnel
         self.terrain = TunnelTerrain(tc, self.device)
+        # the spawn of each course cell is fixed: look it up once, not in every reset (resets run every step)
+        self.spawn_cells = self.terrain.spawn_cells(float(tc.spawn_s), float(tc.spawn_height))
         n = self.num_envs
         gen = torch.Generator().manual_seed(int(cfg.seed))
         top = min(int(tc.max_init_level), self.terrain.num_rows - 1)
@@ -121,6 +123,13 @@ class TunnelRobot(LeggedRobot):
         self.base_height = self.floor_clearance
         offset = self.base_pos - self.cl_point
         self.lateral_error = torch.linalg.vector_norm(offset[:, :2], dim=-1)
+
+    def _update_sensors(self) -> None:
+        """Ray-cast the height scan and the depth image for the current (post-reset) poses, once per step.
+
+        Only observations read them, so they are cast right before the observations are built rather than in
+        every state refresh (a step refreshes the state twice: after physics and after the resets).
+        """
         if self.height_scanner is not None:
             self.height_scanner.update(self.scene.state_0.body_q)
             self.height_obs = torch.clamp(self.height_scanner.heights_torch + self.cfg.height_scan.offset, -1.0, 1.0)
@@ -168,17 +177,13 @@ class TunnelRobot(LeggedRobot):
             self.levels = torch.where(mask, new, self.levels)
         self.progress = torch.where(mask, torch.zeros_like(self.progress), self.progress)
         self.collision_count *= ~mask
-        t, s0 = self.terrain, self.cfg.tunnel.spawn_s
-        pts, tang = t.cl_points[self.levels, self.cols], t.cl_tangents[self.levels, self.cols]
-        k = torch.argmin(torch.abs(t.cl_s[self.levels, self.cols] - s0), dim=-1)
-        ar = torch.arange(self.num_envs, device=self.device)
-        self.env_origins = pts[ar, k]
-        self.spawn_tangent = tang[ar, k]
         cell = (self.levels, self.cols)
-        self.spawn_roll = t.cl_roll[cell][ar, k]
-        self.spawn_floor = t.cl_floor_mid[cell][ar, k]  # mid-stance floor: feet on both sides of a tilted floor
-        room = t.cl_ceiling[cell][ar, k] - t.cl_floor[cell][ar, k]
-        self.spawn_height = torch.clamp(room - 0.08, max=self.cfg.tunnel.spawn_height)
+        spawn = self.spawn_cells
+        self.env_origins = spawn["point"][cell]
+        self.spawn_tangent = spawn["tangent"][cell]
+        self.spawn_roll = spawn["roll"][cell]
+        self.spawn_floor = spawn["floor"][cell]  # mid-stance floor: feet on both sides of a tilted floor
+        self.spawn_height = spawn["height"][cell]
         super().reset_idx(mask)
 
     def _spawn_position(self) -> torch.Tensor:
@@ -202,6 +207,7 @@ class TunnelRobot(LeggedRobot):
     # ------------------------------------------------------------------------------------------ outputs
     def compute_observations(self):
         """Add the per-env tunnel class and, when enabled, the augmented depth image to the groups."""
+        self._update_sensors()
         obs = super().compute_observations()
         obs["tunnel_class"] = self.tunnel_class.unsqueeze(-1)
         if self.depth_camera is not None:

@@ -125,6 +125,19 @@ class TunnelTerrain:
         self.band_index = as_t(band, torch.long)
         self.difficulty = as_t(self.grid.difficulty)
 
+    def spawn_cells(self, spawn_s: float, max_height: float) -> dict[str, torch.Tensor]:
+        """Return per-cell spawn tensors (rows, cols, ...): walkway point, tangent, roll, mid-stance floor, height.
+
+        The spawn sits at the resampled walkway point nearest ``spawn_s`` [m]; its height above the floor is
+        ``max_height`` [m], lowered to leave 0.08 m under the ceiling.
+        """
+        k = torch.argmin(torch.abs(self.cl_s - spawn_s), dim=-1, keepdim=True)  # (R, C, 1)
+        pick = lambda a: torch.gather(a, 2, k).squeeze(-1)  # noqa: E731
+        pick3 = lambda a: torch.gather(a, 2, k.unsqueeze(-1).expand(-1, -1, 1, 3)).squeeze(2)  # noqa: E731
+        room = pick(self.cl_ceiling) - pick(self.cl_floor)
+        return {"point": pick3(self.cl_points), "tangent": pick3(self.cl_tangents), "roll": pick(self.cl_roll),
+                "floor": pick(self.cl_floor_mid), "height": torch.clamp(room - 0.08, max=max_height)}
+
     def _walkway(self, course, s: np.ndarray):
         """Return the walkway along ``s`` [course frame]: points, footholds' floor z (left, right) and ceiling z.
 
