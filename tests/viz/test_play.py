@@ -9,14 +9,12 @@ from __future__ import annotations
 
 import json
 import os
-import subprocess
-import sys
 
 import numpy as np
 import pytest
 import torch
+from play_helpers import read_back, run_play
 
-REPO = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 NUM_ENVS = 2
 STEPS = 6
 RUN_NAME = "2026-01-01_00-00-00"
@@ -54,26 +52,8 @@ def played(tiny_run, tmp_path_factory):
     """Run ``squid/scripts/play.py --save`` headless on the tiny run; return (rrd path, stdout)."""
     root, run_dir, _, _ = tiny_run
     rrd = tmp_path_factory.mktemp("play") / "rec.rrd"
-    cmd = [sys.executable, os.path.join(REPO, "squid", "scripts", "play.py"), "--task=go2_flat",
-           f"--num_envs={NUM_ENVS}", f"--steps={STEPS}", "--device=cpu", f"--save={rrd}"]
-    proc = subprocess.run(cmd, env={**os.environ, "SQUID_LOGS_DIR": str(root)}, capture_output=True, text=True,
-                          timeout=240)
-    assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
-    return rrd, proc.stdout
-
-
-def _read_back(path):
-    """Return {entity path: (is_static, sorted step indices)} of a recording, via rerun's chunk API."""
-    from rerun.chunk import RrdReader
-
-    out = {}
-    for chunk in RrdReader(str(path)).stream().collect().stream():
-        static, steps = out.get(chunk.entity_path, (True, []))
-        if not chunk.is_static and "step" in chunk.timeline_names:
-            steps = steps + chunk.to_record_batch().column("step").to_pylist()
-            static = False
-        out[chunk.entity_path] = (static, steps)
-    return {k: (s, sorted(v)) for k, (s, v) in out.items()}
+    args = ["--task=go2_flat", f"--num_envs={NUM_ENVS}", f"--steps={STEPS}", "--device=cpu"]
+    return run_play(args, root, rrd, timeout=240)
 
 
 def test_play_writes_rrd_with_expected_entities_and_frames(played):
@@ -81,7 +61,7 @@ def test_play_writes_rrd_with_expected_entities_and_frames(played):
 
     rrd, stdout = played
     assert f"rerun {rrd}" in stdout  # the script says how to open what it wrote
-    entities = _read_back(rrd)
+    entities = read_back(rrd)
     assert entities["/world/ground"][0] and entities["/world/env_0/robot/base/box"][0]
     for body, prim in (("FL_calf", "capsule"), ("FL_foot", "sphere"), ("FL_hip", "cylinder"), ("FL_thigh", "box")):
         assert entities[f"/world/env_1/robot/{body}/{prim}"][0], (body, prim)

@@ -9,13 +9,11 @@ here and one by the script: about 60-80 s on 2 shared cores.
 from __future__ import annotations
 
 import os
-import subprocess
-import sys
 
 import pytest
 import torch
+from play_helpers import read_back, run_play
 
-REPO = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 NUM_ENVS = 2
 STEPS = 5
 RUN_NAME = "2026-01-01_00-00-00_tiny"
@@ -65,26 +63,8 @@ def played(student_run, tmp_path_factory):
     """Run ``play.py --load_run <student run folder>`` without ``--task``; return (rrd, stdout)."""
     root, run_dir, _, _ = student_run
     rrd = tmp_path_factory.mktemp("play") / "student.rrd"
-    cmd = [sys.executable, os.path.join(REPO, "squid", "scripts", "play.py"), f"--load_run={run_dir}",
-           f"--num_envs={NUM_ENVS}", f"--steps={STEPS}", "--device=cpu", f"--save={rrd}"]
-    proc = subprocess.run(cmd, env={**os.environ, "SQUID_LOGS_DIR": str(root)}, capture_output=True, text=True,
-                          timeout=300, cwd=REPO)
-    assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
-    return rrd, proc.stdout
-
-
-def _read_back(path):
-    """Return {entity path: (is_static, sorted step indices)} of a recording (as in test_play.py)."""
-    from rerun.chunk import RrdReader
-
-    out = {}
-    for chunk in RrdReader(str(path)).stream().collect().stream():
-        static, steps = out.get(chunk.entity_path, (True, []))
-        if not chunk.is_static and "step" in chunk.timeline_names:
-            steps = steps + chunk.to_record_batch().column("step").to_pylist()
-            static = False
-        out[chunk.entity_path] = (static, steps)
-    return {k: (s, sorted(v)) for k, (s, v) in out.items()}
+    args = [f"--load_run={run_dir}", f"--num_envs={NUM_ENVS}", f"--steps={STEPS}", "--device=cpu"]
+    return run_play(args, root, rrd, timeout=300)
 
 
 def test_student_play_logs_tunnel_depth_and_height_scan(played):
@@ -92,7 +72,7 @@ def test_student_play_logs_tunnel_depth_and_height_scan(played):
 
     rrd, stdout = played
     assert f"rerun {rrd}" in stdout and "(model_0.pt)" in stdout
-    entities = _read_back(rrd)
+    entities = read_back(rrd)
     assert entities["/world/tunnel/0"][0]  # the tunnel courses: once, static
     for i in range(NUM_ENVS):
         for template in ENTITY_PATHS + ("world/env_{i}/height_scan", "depth/env_{i}/raw", "depth/env_{i}/augmented"):
