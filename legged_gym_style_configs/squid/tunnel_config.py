@@ -23,8 +23,12 @@ class TunnelRobotCfg(Go2FlatCfg):
         num_blocks = 3  # blocks per course, rising difficulty
         spacing = 1.0  # [m] free space between courses in the grid
         seed = 0  # grid seed (the courses), separate from the env seed
-        collision = "boxes"  # "boxes": wall panels as boxes (curved ones fitted); "pieces": boxes + exact hulls;
-        # "mesh": the inner triangle mesh through Newton's pipeline (see docs/PERFORMANCE.md for the comparison)
+        collision = "window"  # "window": per-world boxes refilled with the wall panels near each robot every step;
+        # the whole grid shared by every world (exact, slower with grid size): "boxes" (panels as boxes, curved
+        # ones fitted), "pieces" (boxes + exact hulls), "mesh" (the inner triangle mesh); docs/PERFORMANCE.md
+        window_size = 256  # window boxes per world ("window"); the most panels seen within 0.7 m is 184 (circle)
+        window_radius = 0.65  # [m] panels whose box lies this close to the base are in the window: a Go2 part
+        # lies at most ~0.5 m from the base, and a policy step moves it ~0.04 m
         wall_thickness = 0.1  # [m] wall panels this thick stop feet that spawn or land deep in a wall
         stance_half_width = 0.19  # [m] feet's lateral offset, for the floor height under them at spawn
         contact_gap = 0.01  # [m] contacts are generated within this distance of a wall panel

@@ -27,7 +27,7 @@ CAPACITY_OVERFLOW_BITS = 1 | 2 | 4 | 8 | 128 | 65536 | 131072
 class LeggedRobot(LeggedRewards, VecEnv):
     """Velocity-tracking legged robot in ``num_envs`` Newton worlds (one robot per world)."""
 
-    def __init__(self, cfg, device: str | None = None, scene_geometry=None):
+    def __init__(self, cfg, device: str | None = None, scene_geometry=None, world_geometry=None):
         self.cfg = cfg
         self.device = torch.device(device or cfg.sim.device)
         self.num_envs = int(cfg.env.num_envs)
@@ -47,7 +47,8 @@ class LeggedRobot(LeggedRewards, VecEnv):
         if self.device.type == "cuda":
             # torch runs on Warp's stream, so kernels, graph replays and tensor ops are ordered without syncs
             torch.cuda.set_stream(wp.stream_to_torch(wp.get_stream(self.wp_device)))
-        self.scene = NewtonScene(cfg, self.num_envs, self.wp_device, add_static_geometry=scene_geometry)
+        self.scene = NewtonScene(cfg, self.num_envs, self.wp_device, add_static_geometry=scene_geometry,
+                                 add_world_geometry=world_geometry)
         self._bind_views()
         self._init_buffers()
         self._randomize_physics()
@@ -115,7 +116,7 @@ class LeggedRobot(LeggedRewards, VecEnv):
         if dr.randomize_friction:
             friction = self._rng.uniform(*dr.friction_range, size=n).astype(np.float32)
         mu = s.model.shape_material_mu.numpy()
-        mu[: n * s.shapes_per_world] = np.repeat(friction, s.shapes_per_world)
+        mu[s.robot_shape_rows] = friction[:, None]  # robot shapes only; per-world statics keep their own
         s.model.shape_material_mu.assign(mu)
         added = np.zeros(n, dtype=np.float32)
         if dr.randomize_base_mass:

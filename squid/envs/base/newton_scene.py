@@ -66,7 +66,10 @@ def _per_joint(values: dict, joint_names: list[str], what: str, default: float |
 class NewtonScene:
     """Own the Newton model, solver, collision pipeline, contact sensor and PD buffers of ``num_envs`` worlds."""
 
-    def __init__(self, cfg, num_envs: int, device: str, add_static_geometry: Callable | None = None):
+    def __init__(self, cfg, num_envs: int, device: str, add_static_geometry: Callable | None = None,
+                 add_world_geometry: Callable | None = None):
+        """Build ``num_envs`` worlds; ``add_static_geometry(builder)`` adds shapes shared by every world (body -1,
+        world -1), ``add_world_geometry(builder)`` adds static shapes to the template world (one copy per world)."""
         self.cfg = cfg
         self.num_envs = num_envs
         self.device = wp.get_device(device)
@@ -77,6 +80,9 @@ class NewtonScene:
             raise ValueError(f"control.decimation must be even for graph stepping, got {self.decimation}")
 
         robot = self._build_robot()
+        if add_world_geometry is not None:
+            add_world_geometry(robot)
+        self.shape_stride = robot.shape_count  # model shapes per world: the robot's, then the per-world statics
         scene = newton.ModelBuilder(gravity=tuple(float(g) for g in cfg.sim.gravity))
         newton.solvers.SolverMuJoCo.register_custom_attributes(scene)
         scene.replicate(robot, copy_count=num_envs)
@@ -125,6 +131,8 @@ class NewtonScene:
         self._world_mask_buf = wp.zeros(n + 1, dtype=wp.bool, device=self.device)  # last entry: world -1
         self.graph = None
         self.use_graph = bool(cfg.sim.use_cuda_graph)
+        # launches run at the start of every policy step, inside the captured graph (e.g. the collision window)
+        self.pre_physics: list[Callable[[], None]] = []
 
     def _quiet_iteration_warnings(self) -> None:
         """Stop MuJoCo-Warp's per-world printf when a solver or line search hits its iteration cap.
@@ -199,14 +207,19 @@ class NewtonScene:
             raise ValueError(f"no body label contains asset.foot_name='{cfg.asset.foot_name}': {self.body_names}")
         # foot order FL, FR, RL, RR as in the body list
         self.foot_shape_rows = np.flatnonzero(self.shape_is_foot)
-        self.shapes_per_world = len(shape_body)
+        self.shapes_per_world = len(shape_body)  # robot shapes per world (the contact sensor's rows)
         self._robot_builder = b
         return b
 
     @property
     def sensed_shapes(self) -> list[int]:
         """Return the model shape indices of every robot shape of every world (worlds are contiguous)."""
-        return [w * self.shapes_per_world + s for w in range(self.num_envs) for s in self.template_shapes]
+        return [w * self.shape_stride + s for w in range(self.num_envs) for s in self.template_shapes]
+
+    @property
+    def robot_shape_rows(self) -> np.ndarray:
+        """Return the model shape indices of the robot shapes, (num_envs, shapes_per_world)."""
+        return np.arange(self.num_envs)[:, None] * self.shape_stride + np.arange(self.shapes_per_world)[None, :]
 
     def body_index(self, pattern: str) -> int:
         """Return the template index of the first body whose label leaf matches a glob pattern."""
@@ -219,6 +232,8 @@ class NewtonScene:
     def _physics_steps(self) -> None:
         """Run ``decimation`` physics steps with PD torques; leaves the result in ``state_0``."""
         self.abs_torque_dt.zero_()
+        for launch in self.pre_physics:
+            launch()
         for _ in range(self.decimation):
             wp.launch(
                 pd_torque_kernel,

@@ -16,6 +16,7 @@ from squid.envs.base.legged_robot import LeggedRobot
 from squid.envs.base.observations import ObsGroup, ObsTerm
 from squid.envs.sensors import DepthAugmentation, DepthCamera, HeightScanner
 from squid.envs.sensors.depth_augment import noise_model_cfg
+from squid.envs.squid.collision_window import CollisionWindow
 from squid.envs.squid.curriculum import update_levels
 from squid.envs.squid.tunnel_metrics import TunnelMetrics
 from squid.envs.squid.tunnel_terrain import TunnelTerrain
@@ -39,8 +40,15 @@ class TunnelRobot(LeggedRobot):
         self.cols = (torch.arange(n) % self.terrain.num_cols).to(self.device)  # classes cycle over columns
         self.progress = torch.zeros(n, device=self.device)  # [m] along the centreline, best of the episode
         self.curriculum_active = False  # the first resets place robots, they are not episodes
-        super().__init__(cfg, device=str(self.device), scene_geometry=self.terrain.add_to_builder)
+        self._window_offset = None
+        world_geometry = self._add_window if self.terrain.collision == "window" else None
+        super().__init__(cfg, device=str(self.device), scene_geometry=self.terrain.add_to_builder,
+                         world_geometry=world_geometry)
         self.curriculum_active = True
+
+    def _add_window(self, robot_builder) -> None:
+        """Add the per-world collision window boxes to the template world, remembering where they start."""
+        self._window_offset = self.terrain.add_window_shapes(robot_builder)
 
     # ------------------------------------------------------------------------------------------ set-up
     def _bind_views(self) -> None:
@@ -67,6 +75,11 @@ class TunnelRobot(LeggedRobot):
                 aug.noise = aug.pixel_dropout = aug.patch_dropout = False
             self.depth_augmentation = DepthAugmentation(aug, device=self.device, seed=int(c.seed))
         self._sensor_mesh = mesh  # the sensors hold only its id: keep the mesh alive
+        self.collision_window = None
+        if self._window_offset is not None:
+            t = self.terrain
+            self.collision_window = CollisionWindow(t.window_panels(), s, self._window_offset, t.window_size, t.window_radius)
+            s.pre_physics.append(self.collision_window.update)
 
     def _init_buffers(self) -> None:
         """Add the tunnel buffers: episode collision count, metrics and per-env course geometry."""
@@ -149,6 +162,12 @@ class TunnelRobot(LeggedRobot):
         self.commands[:, 2] = torch.clamp(c.heading_gain * err, lo, hi)
         self.collision_count += self._reward_collision()
 
+    def check_overflow(self) -> None:
+        """Also raise if a collision window was too small for the panels near its robot."""
+        super().check_overflow()
+        if self.collision_window is not None:
+            self.collision_window.check()
+
     def check_termination(self) -> None:
         """End episodes on success (exit reached), hard base/head contact, tilt, leaving the course, time."""
         tm = self.cfg.termination
@@ -177,6 +196,8 @@ class TunnelRobot(LeggedRobot):
             self.levels = torch.where(mask, new, self.levels)
         self.progress = torch.where(mask, torch.zeros_like(self.progress), self.progress)
         self.collision_count *= ~mask
+        if self.collision_window is not None:
+            self.collision_window.set_cells(self.levels * self.terrain.num_cols + self.cols)
         cell = (self.levels, self.cols)
         spawn = self.spawn_cells
         self.env_origins = spawn["point"][cell]

@@ -1,9 +1,11 @@
 """The tunnel grid inside the simulator: static collision geometry, the ray-cast mesh and centerline tensors.
 
-One global grid of courses (legged_gym's terrain pattern): every world sees the same static tunnels and each
-robot is spawned in its own course cell. Worlds never collide with each other, so many robots can share a
-course. Physics uses the courses' convex wall panels (boxes where flat, convex hulls elsewhere) or, for the
-comparison, the inner triangle mesh through Newton's collision pipeline; sensing always uses the mesh.
+One grid of courses (legged_gym's terrain pattern); each robot is spawned in its own course cell and many
+robots can share a course. Physics uses the courses' convex wall panels as boxes (flat ones exact, curved ones
+fitted). By default (``collision="window"``) each world owns a few static boxes that a kernel refills with the
+panels near its robot every step (``collision_window.py``); ``"boxes"``, ``"pieces"`` (exact hulls) and
+``"mesh"`` (the inner triangle mesh) instead add the whole grid once as shapes shared by every world, which is
+exact but slows the broad phase by the grid's size (kept for comparisons). Sensing always uses the mesh.
 """
 
 from __future__ import annotations
@@ -65,6 +67,23 @@ def _quat_xyzw(rot: np.ndarray) -> np.ndarray:
     return q / np.linalg.norm(q, axis=1, keepdims=True)
 
 
+COLLISION_MODES = ("window", "boxes", "pieces", "mesh")
+
+
+@wp.kernel(enable_backward=False)
+def first_hit_kernel(mesh: wp.uint64, origins: wp.array(dtype=wp.vec3), direction: wp.vec3, max_t: float,
+                     t_out: wp.array(dtype=float), face_out: wp.array(dtype=int)):
+    """Cast ray i from ``origins[i]`` along ``direction``; write the hit distance and face (-1: no hit)."""
+    i = wp.tid()
+    q = wp.mesh_query_ray(mesh, origins[i], direction, max_t)
+    if q.result:
+        t_out[i] = q.t
+        face_out[i] = q.face
+    else:
+        t_out[i] = -1.0
+        face_out[i] = -1
+
+
 class TunnelTerrain:
     """Generate the grid once and expose it to Newton (``add_to_builder``), Warp (``mesh``) and torch."""
 
@@ -86,12 +105,16 @@ class TunnelTerrain:
         self.stance_half_width = float(tcfg.stance_half_width)
         self.collision = tcfg.collision
         self.contact_gap = float(tcfg.contact_gap)
-        if self.collision not in ("boxes", "pieces", "mesh"):
-            raise ValueError(f"tunnel.collision={self.collision!r}; allowed: 'boxes', 'pieces', 'mesh'")
+        if self.collision not in COLLISION_MODES:
+            raise ValueError(f"tunnel.collision={self.collision!r}; allowed: {', '.join(map(repr, COLLISION_MODES))}")
+        self.window_size = int(getattr(tcfg, "window_size", 192))
+        self.window_radius = float(getattr(tcfg, "window_radius", 0.6))
         self.num_rows, self.num_cols = self.grid.num_rows, self.grid.num_cols
         self.device = device
         self.mesh_trimesh = self.grid.mesh
+        self._ray_meshes: dict[int, wp.Mesh] = {}
         self._build_tensors(int(tcfg.centerline_points))
+        self._ray_meshes.clear()
 
     def _build_tensors(self, m: int) -> None:
         """Resample every course's centerline to ``m`` points in grid coordinates, with floor and ceiling."""
@@ -177,22 +200,73 @@ class TunnelTerrain:
         ceiling = np.where(np.isfinite(ceiling), ceiling, np.interp(s, cl.s, course.ceiling_height))
         return walk, sides[0], sides[1], ceiling
 
-    @staticmethod
-    def _first_hit(course, origins: np.ndarray, direction: float) -> np.ndarray:
-        """Return the z of each vertical ray's first hit on an inner face seen from inside (nan otherwise)."""
-        dirs = np.tile([0.0, 0.0, direction], (len(origins), 1))
-        tri, ray, loc = course.mesh.ray.intersects_id(origins, dirs, multiple_hits=False, return_locations=True)
-        out = np.full(len(origins), np.nan)
+    def _first_hit(self, course, origins: np.ndarray, direction: float) -> np.ndarray:
+        """Return the z of each vertical ray's first hit on an inner face seen from inside (nan otherwise).
+
+        Cast with Warp on the CPU against the course mesh (its BVH is built once per course): trimesh's ray
+        queries need rtree and took 18 of the 43 s of a 24-course build.
+        """
+        key = id(course)
+        if key not in self._ray_meshes:
+            v = np.asarray(course.mesh.vertices, dtype=np.float32)
+            f = np.asarray(course.mesh.faces, dtype=np.int32).ravel()
+            self._ray_meshes[key] = wp.Mesh(points=wp.array(v, dtype=wp.vec3, device="cpu"),
+                                            indices=wp.array(f, dtype=int, device="cpu"))
+        mesh = self._ray_meshes[key]
+        n = len(origins)
+        t = wp.zeros(n, dtype=float, device="cpu")
+        face = wp.zeros(n, dtype=int, device="cpu")
+        wp.launch(first_hit_kernel, dim=n, device="cpu",
+                  inputs=[mesh.id, wp.array(np.asarray(origins, np.float32), dtype=wp.vec3, device="cpu"),
+                          wp.vec3(0.0, 0.0, float(direction)), 1.0e3], outputs=[t, face])
+        t, face = t.numpy(), face.numpy()
+        out = np.full(n, np.nan)
+        hit = face >= 0
         # inner faces point into the pathway: seen from inside, a floor faces up, a ceiling faces down
-        facing = course.mesh.face_normals[tri, 2] * direction < 0.0
-        out[ray[facing]] = np.asarray(loc).reshape(-1, 3)[facing, 2]
+        facing = np.zeros(n, dtype=bool)
+        facing[hit] = course.mesh.face_normals[face[hit], 2] * direction < 0.0
+        out[facing] = np.asarray(origins)[facing, 2] + direction * t[facing]
         return out
+
+    def _shape_cfg(self) -> newton.ModelBuilder.ShapeConfig:
+        """Return the panels' shape config."""
+        # a small contact gap: Newton's default 0.1 m makes every panel within 10 cm of a robot in a narrow
+        # tunnel a contact (about 1,000 per robot), which overflows the solver buffers and slows it down
+        return newton.ModelBuilder.ShapeConfig(mu=1.0, gap=self.contact_gap)
+
+    def add_window_shapes(self, robot_builder: newton.ModelBuilder) -> int:
+        """Add ``window_size`` static boxes to the template world (``"window"`` mode); return the first's index."""
+        first = robot_builder.shape_count
+        cfg = self._shape_cfg()
+        for k in range(self.window_size):
+            f = 0.1 * k  # parked until the first step fills them (see collision_window.py)
+            robot_builder.add_shape_box(body=-1, xform=wp.transform((f, f, -50.0 - f), (0.0, 0.0, 0.0, 1.0)),
+                                        hx=0.01, hy=0.01, hz=0.01, cfg=cfg, label=f"tunnel_window_{k}")
+        return first
+
+    def window_panels(self) -> dict[str, np.ndarray]:
+        """Return every cell's panels as boxes: ``xform`` (P, 7) xyz + xyzw, ``half`` (P, 3), ``start``/``end``.
+
+        Cells are indexed row-major (``row * num_cols + col``), as ``CollisionWindow.set_cells`` expects.
+        """
+        xforms, halves = [], []
+        start = np.zeros(self.num_rows * self.num_cols, dtype=np.int64)
+        end = np.zeros_like(start)
+        count = 0
+        for i, j, course, origin in self.grid.placed():
+            c, q, h = self._course_boxes(course, origin)
+            cell = i * self.num_cols + j
+            start[cell], end[cell] = count, count + len(c)
+            count += len(c)
+            xforms.append(np.concatenate([c, q], axis=1))
+            halves.append(h)
+        return {"xform": np.concatenate(xforms), "half": np.concatenate(halves), "start": start, "end": end}
 
     def add_to_builder(self, builder: newton.ModelBuilder) -> int:
         """Add the grid as static global shapes (body -1) to ``builder``; return the number of shapes."""
-        # a small contact gap: Newton's default 0.1 m makes every panel within 10 cm of a robot in a narrow
-        # tunnel a contact (about 1,000 per robot), which overflows the solver buffers and slows it down
-        cfg = newton.ModelBuilder.ShapeConfig(mu=1.0, gap=self.contact_gap)
+        cfg = self._shape_cfg()
+        if self.collision == "window":
+            return 0
         if self.collision == "mesh":
             mesh = self.mesh_trimesh
             builder.add_shape_mesh(
@@ -219,25 +293,33 @@ class TunnelTerrain:
                 count += 1
         return count
 
-    def _add_boxes(self, builder: newton.ModelBuilder, cfg) -> int:
-        """Add every piece as a box: exact for flat panels, a fitted oriented box for the others."""
+    @staticmethod
+    def _course_boxes(course, origin) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Return one placed course's pieces as boxes (centers, xyzw quats, half extents): exact for flat
+        panels, a fitted oriented box for the others."""
+        offset = np.asarray(origin, dtype=float) - np.asarray(course.entry, dtype=float)
         centers, quats, halves, hulls = [], [], [], []
+        for piece in course.pieces:
+            if piece.is_box:
+                centers.append(np.asarray(piece.center) + offset)
+                quats.append(np.asarray(piece.quat_xyzw))
+                halves.append(np.asarray(piece.half_extents))
+            else:
+                hulls.append(np.asarray(piece.vertices, dtype=float) + offset)
+        by_size: dict[int, list] = {}
+        for h in hulls:
+            by_size.setdefault(len(h), []).append(h)
+        for group in by_size.values():
+            c, q, h = oriented_boxes(np.stack(group))
+            centers.extend(c), quats.extend(q), halves.extend(h)
+        return np.asarray(centers).reshape(-1, 3), np.asarray(quats).reshape(-1, 4), np.asarray(halves).reshape(-1, 3)
+
+    def _add_boxes(self, builder: newton.ModelBuilder, cfg) -> int:
+        """Add every piece of every course as a global box."""
+        centers, quats, halves = [], [], []
         for _, _, course, origin in self.grid.placed():
-            offset = np.asarray(origin, dtype=float) - np.asarray(course.entry, dtype=float)
-            for piece in course.pieces:
-                if piece.is_box:
-                    centers.append(np.asarray(piece.center) + offset)
-                    quats.append(np.asarray(piece.quat_xyzw))
-                    halves.append(np.asarray(piece.half_extents))
-                else:
-                    hulls.append(np.asarray(piece.vertices, dtype=float) + offset)
-        if hulls:
-            by_size: dict[int, list] = {}
-            for h in hulls:
-                by_size.setdefault(len(h), []).append(h)
-            for group in by_size.values():
-                c, q, h = oriented_boxes(np.stack(group))
-                centers.extend(c), quats.extend(q), halves.extend(h)
+            c, q, h = self._course_boxes(course, origin)
+            centers.extend(c), quats.extend(q), halves.extend(h)
         for c, q, h in zip(centers, quats, halves):
             builder.add_shape_box(body=-1, xform=wp.transform(tuple(map(float, c)), tuple(map(float, q))),
                                   hx=float(h[0]), hy=float(h[1]), hz=float(h[2]), cfg=cfg)

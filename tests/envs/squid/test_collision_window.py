@@ -1,0 +1,115 @@
+"""Per-world collision window: the kernel picks exactly the panels near each base, and physics equals the grid's.
+
+References: a numpy closest-point-on-box test over the course's own panel table, and the same rollout with
+the whole grid added as shared static boxes (``tunnel.collision="boxes"``).
+"""
+
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+import torch
+import warp as wp
+
+from tests.envs.squid.test_tunnel_robot import _cfg
+
+R_WINDOW = 0.65
+DEVICES = ["cpu"] + (["cuda:0"] if wp.is_cuda_available() else [])
+
+
+@pytest.fixture(scope="module")
+def terrain():
+    """A 2 x 1 circle grid of 2-block courses."""
+    from squid.envs.squid.tunnel_terrain import TunnelTerrain
+
+    return TunnelTerrain(_cfg("squid_circle").tunnel, torch.device("cpu"))
+
+
+def _quat_matrix(q: np.ndarray) -> np.ndarray:
+    """Return rotation matrices (P, 3, 3) of xyzw quaternions (P, 4)."""
+    x, y, z, w = q.T
+    return np.stack([
+        np.stack([1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)], -1),
+        np.stack([2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)], -1),
+        np.stack([2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)], -1),
+    ], 1)
+
+
+def _fake_scene(base: np.ndarray, stride: int, device: str = "cpu"):
+    """Return the scene fields the window reads: one body per world at ``base`` (N, 3), shape arrays."""
+    n = len(base)
+    body_q = np.zeros((n, 7), np.float32)
+    body_q[:, :3], body_q[:, 6] = base, 1.0
+    model = SimpleNamespace(shape_transform=wp.zeros(n * stride, dtype=wp.transform, device=device),
+                            shape_scale=wp.zeros(n * stride, dtype=wp.vec3, device=device))
+    state = SimpleNamespace(body_q=wp.array(body_q, dtype=wp.transform, device=device))
+    return SimpleNamespace(device=wp.get_device(device), num_envs=n, bodies_per_world=1, shape_stride=stride,
+                           state_0=state, model=model)
+
+
+@pytest.mark.parametrize("device", DEVICES)
+def test_window_holds_exactly_the_panels_within_reach(terrain, device):
+    """Window boxes = the cell's panels whose box is within the radius of the base; the rest are parked."""
+    from squid.envs.squid.collision_window import PARK_DEPTH, CollisionWindow
+
+    panels = terrain.window_panels()
+    rng = np.random.default_rng(0)
+    n, size, offset, stride = 12, 256, 3, 3 + 256
+    cells = rng.integers(0, terrain.num_rows * terrain.num_cols, n)
+    rows, cols = cells // terrain.num_cols, cells % terrain.num_cols
+    k = rng.integers(0, terrain.cl_points.shape[2], n)
+    base = terrain.cl_points[rows, cols, k].numpy() + rng.normal(0, 0.1, (n, 3)) + [0, 0, 0.3]
+    scene = _fake_scene(base, stride, device)
+    window = CollisionWindow(panels, scene, offset, size, R_WINDOW)
+    window.set_cells(torch.as_tensor(cells, device=window.world_cell_torch.device))
+    window.update()
+    xf = scene.model.shape_transform.numpy().reshape(n, stride, 7)[:, offset:]
+    half = scene.model.shape_scale.numpy().reshape(n, stride, 3)[:, offset:]
+    counts = []
+    for w in range(n):
+        lo, hi = panels["start"][cells[w]], panels["end"][cells[w]]
+        c, q, h = panels["xform"][lo:hi, :3], panels["xform"][lo:hi, 3:], panels["half"][lo:hi]
+        local = np.einsum("pji,pj->pi", _quat_matrix(q), base[w] - c)
+        dist = np.linalg.norm(local - np.clip(local, -h, h), axis=-1)
+        want = np.sort(np.flatnonzero(dist < R_WINDOW))
+        assert 0 < len(want) <= size
+        counts.append(len(want))
+        got_c = xf[w, : len(want), :3]
+        # the kernel walks the cell's panels in order, so the filled slots are the wanted panels in order
+        np.testing.assert_allclose(got_c, c[want], atol=1e-5)
+        np.testing.assert_allclose(half[w, : len(want)], h[want], atol=1e-6)
+        parked = xf[w, len(want):, 2]
+        assert np.all(parked < base[w, 2] - PARK_DEPTH + 1e-3), "unused slots must be parked far below"
+    assert int(window.max_count_torch.item()) == max(counts)
+
+
+def test_too_small_window_raises_naming_the_setting(terrain):
+    """More panels in reach than slots is an error that names tunnel.window_size and the count needed."""
+    from squid.envs.squid.collision_window import CollisionWindow
+
+    base = terrain.cl_points[0, 0, 40:41].numpy() + [0, 0, 0.3]
+    scene = _fake_scene(base, 4)
+    window = CollisionWindow(terrain.window_panels(), scene, 0, 4, R_WINDOW)
+    window.set_cells(torch.zeros(1, dtype=torch.long))
+    window.update()
+    with pytest.raises(RuntimeError, match=r"tunnel.window_size=4 is too small.*at least \d+"):
+        window.check()
+
+
+def test_window_rollout_matches_the_shared_grid():
+    """Walking with the same actions, base trajectories with the window equal those with the whole grid."""
+    from squid.envs.squid.tunnel_robot import TunnelRobot
+
+    trajectories = []
+    for mode in ("window", "boxes"):
+        env = TunnelRobot(_cfg("squid_circle", num_envs=2, collision=mode, num_blocks=1))
+        torch.manual_seed(0)
+        actions = 0.5 * torch.randn(30, env.num_envs, env.num_actions)
+        poses = []
+        for a in actions:
+            env.step(a)
+            poses.append(env.base_pos.clone())
+        trajectories.append(torch.stack(poses))
+        if mode == "window":
+            assert env.scene.model.shape_count == 2 * env.scene.shape_stride  # no shared shapes at all
+    np.testing.assert_allclose(trajectories[0].numpy(), trajectories[1].numpy(), atol=2e-3)
