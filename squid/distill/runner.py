@@ -78,8 +78,12 @@ class DAggerRunner:
             raise ValueError(f"'{o.depth_group}' must be (N, C, H, W), got {tuple(depth.shape)}")
         return sum(obs[g].shape[-1] for g in o.student_groups), tuple(depth.shape[1:])
 
-    def learn(self, num_learning_iterations: int) -> None:
-        """Run ``num_learning_iterations`` DAgger iterations: collect, aggregate, update, log, save."""
+    def learn(self, num_learning_iterations: int, max_time: float | None = None) -> None:
+        """Run ``num_learning_iterations`` DAgger iterations: collect, aggregate, update, log, save.
+
+        ``max_time`` [s]: stop after the first iteration that ends past it, saving that iteration's checkpoint.
+        """
+        deadline = time.time() + float(max_time) if max_time else None
         if not self._writer_ready:
             self.logger.init_logging_writer()
             self._writer_ready = True
@@ -105,11 +109,22 @@ class DAggerRunner:
             t2 = time.time()
             self.current_learning_iteration = it + 1
             self._log(it, start, total, t1 - t0, t2 - t1, stats)
-            if self.log_dir is not None and (it % int(r.save_interval) == 0 or it == total - 1):
+            late = deadline is not None and self._past(deadline)
+            if self.log_dir is not None and (it % int(r.save_interval) == 0 or it == total - 1 or late):
                 self.save(os.path.join(self.log_dir, f"model_{it}.pt"))
+            if late:
+                print(f"[distill] time budget of {max_time:.0f} s used up after iteration {it}")
+                break
         if self.log_dir is not None and r.export_on_finish:
             report = self.export(os.path.join(self.log_dir, "exported"))
             print(f"[distill] exported student, max error over {report['check_steps']} steps: {report['max_error']}")
+
+    def _past(self, deadline: float) -> bool:
+        """Return whether ``deadline`` has passed, on every rank alike (the flag is all-reduced)."""
+        late = torch.tensor([float(time.time() > deadline)], device=self.device)
+        if self.world_size > 1:
+            torch.distributed.all_reduce(late, op=torch.distributed.ReduceOp.MAX)
+        return bool(late.item() > 0)
 
     def _track_episodes(self, dones: torch.Tensor, tunnel_class: torch.Tensor) -> None:
         """Accumulate finished episodes' lengths per tunnel class (no host sync)."""

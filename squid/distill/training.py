@@ -82,5 +82,5 @@ def distill(args) -> str:
         runner.load(resume_path)
         print(f"[distill] resumed from {resume_path} at iteration {runner.current_learning_iteration}")
     print(f"[distill] rank {rank}: task {args.task}, {env.num_envs} envs on {env.device}, logging to {run_dir}")
-    runner.learn(int(r.max_iterations))
+    runner.learn(int(r.max_iterations), max_time=getattr(args, "max_time", None))
     return os.path.abspath(run_dir) if run_dir else ""

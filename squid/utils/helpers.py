@@ -20,6 +20,8 @@ def get_args(description: str, extra: list[tuple] | None = None, argv: list[str]
     p.add_argument("--num_envs", type=int, default=None, help="number of parallel envs (worlds)")
     p.add_argument("--seed", type=int, default=None)
     p.add_argument("--max_iterations", type=int, default=None)
+    p.add_argument("--max_time", type=float, default=None,
+                   help="[s] stop after the iteration that passes this wall time, saving a resumable checkpoint")
     p.add_argument("--resume", action="store_true", help="resume from --load_run/--checkpoint")
     p.add_argument("--load_run", default=None, help="run folder name under the experiment (default: latest)")
     p.add_argument("--checkpoint", type=int, default=None, help="iteration of model_<it>.pt (default: latest)")

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+import time
 
 import torch
 from rsl_rl.runners import OnPolicyRunner
@@ -19,12 +20,40 @@ def atomic_torch_save(obj, path: str) -> None:
             os.remove(tmp)
 
 
+class TimeBudgetReached(Exception):
+    """Raised after the iteration that used up ``max_time``; its checkpoint has been saved."""
+
+
 class SquidOnPolicyRunner(OnPolicyRunner):
     """PPO runner whose checkpoints are written atomically and carry ``env.get_state()`` for resuming.
 
     Multi-process training follows torchrun's WORLD_SIZE/RANK/LOCAL_RANK as rsl-rl does (NCCL on CUDA); on the
     CPU it uses the gloo backend instead, so the distributed path can be tested without GPUs.
     """
+
+    def set_time_budget(self, seconds: float | None) -> None:
+        """Stop learning after the first iteration that ends past ``seconds`` of wall time, saving a checkpoint.
+
+        For fixed-length machine leases: ``train.py --max_time 540`` always leaves a resumable checkpoint. The
+        check wraps the logger's per-iteration call; distributed ranks stop together (the flag is all-reduced).
+        """
+        if not seconds:
+            return
+        deadline, log = time.time() + float(seconds), self.logger.log
+
+        def log_and_check(*args, **kwargs):
+            log(*args, **kwargs)
+            late = torch.tensor([float(time.time() > deadline)], device=self.device)
+            if self.is_distributed:
+                torch.distributed.all_reduce(late, op=torch.distributed.ReduceOp.MAX)
+            if late.item() > 0:
+                if self.logger.writer is not None:
+                    path = os.path.join(self.logger.log_dir, f"model_{self.current_learning_iteration}.pt")
+                    self.save(path)
+                    print(f"[train] time budget of {seconds:.0f} s used up: saved {path}")
+                raise TimeBudgetReached(self.current_learning_iteration)
+
+        self.logger.log = log_and_check
 
     def _configure_multi_gpu(self) -> None:
         """Set up torch.distributed: rsl-rl's NCCL path on CUDA, gloo with the same bookkeeping on the CPU."""

@@ -41,7 +41,7 @@ def make_env(task: str, args=None, env_cfg=None, train_cfg=None):
 
 def train(args) -> str:
     """Train a task with PPO as the arguments say; return the run folder."""
-    from squid.utils.runner import SquidOnPolicyRunner
+    from squid.utils.runner import SquidOnPolicyRunner, TimeBudgetReached
 
     from squid.envs import task_registry
 
@@ -65,5 +65,9 @@ def train(args) -> str:
         print(f"[train] resumed from {resume_path} at iteration {runner.current_learning_iteration}")
     if rank == 0:
         print(f"[train] task {args.task}: {env.num_envs} envs on {env.device}, logging to {run_dir}")
-    runner.learn(num_learning_iterations=int(r.max_iterations), init_at_random_ep_len=True)
+    runner.set_time_budget(getattr(args, "max_time", None))
+    try:
+        runner.learn(num_learning_iterations=int(r.max_iterations), init_at_random_ep_len=True)
+    except TimeBudgetReached:
+        pass  # the checkpoint of the last iteration is saved; resume with --resume
     return os.path.abspath(run_dir) if run_dir else ""

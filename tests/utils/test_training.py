@@ -197,3 +197,14 @@ def test_train_py_trains_saves_config_and_checkpoints_then_resumes(tmp_path):
     assert resumed["iter"] == max(its)
     assert json.loads((run2 / "config.json").read_text())["train_cfg"]["runner"]["resume"] is True
     assert not list(tmp_path.rglob("*.tmp*"))
+
+
+def test_train_py_max_time_stops_early_with_a_resumable_checkpoint(tmp_path):
+    """--max_time: learning stops after the first iteration past the budget and saves that iteration."""
+    proc = _train_py(tmp_path, "--task=go2_flat", "--num_envs", "4", "--device", "cpu", "--max_iterations", "50",
+                     "--max_time", "0.01", "train.runner.save_interval=1000")
+    assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
+    (run,) = sorted((tmp_path / "go2_flat").iterdir())
+    assert [p.name for p in run.glob("model_*.pt")] == ["model_0.pt"], "only the budget's checkpoint is written"
+    assert torch.load(run / "model_0.pt", weights_only=False)["iter"] == 0
+    assert "time budget of 0 s used up" in proc.stdout
