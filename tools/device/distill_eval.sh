@@ -1,0 +1,35 @@
+#!/usr/bin/env bash
+# Device step 3: distill the student from the newest expert of each class (BUDGET s) while the experts and
+# HP (go2_posture through the planner) are evaluated, one process per tunnel class; then evaluate the
+# student the same way. Results of the per-class processes merge on the CPU (evaluate.py --merge).
+# Brings back the student's checkpoint and one tarball of results, configs, events and logs.
+set -u
+source tools/device/common.sh
+budget=${1:-240}
+name=${NAME:-h100_$(date +%Y-%m-%d)}
+classes="circle triangle half_circle gap"
+mkdir -p /tmp/results
+teachers="$(latest_run squid_circle) $(latest_run squid_triangle) $(latest_run squid_half_circle) $(latest_run squid_gap)"
+python3 squid/scripts/distill.py --teachers $teachers --num_envs ${DISTILL_ENVS:-4096} --device cuda:0 \
+  --max_iterations 20000 --max_time $budget train.runner.save_interval=100000 > "$SQUID_LOGS_DIR/distill.log" 2>&1 &
+dpid=$!
+policies="circle=$(latest_run squid_circle) triangle=$(latest_run squid_triangle) half_circle=$(latest_run squid_half_circle)"
+policies="$policies gap=$(latest_run squid_gap) hp=hp:$(latest_run go2_posture)"
+for c in $classes; do
+  python3 squid/scripts/evaluate.py --policies $policies --classes $c --trials ${TRIALS:-50} --device cuda:0 \
+    --name ${name}_experts_$c --out_root /tmp/results > "$SQUID_LOGS_DIR/eval_experts_$c.log" 2>&1 &
+done
+wait
+grep -E "Learning iteration|time budget|exported|Error|error" "$SQUID_LOGS_DIR/distill.log" | tail -3
+tail -n 2 "$SQUID_LOGS_DIR"/eval_experts_*.log
+if [ -n "$(latest_run squid_student)" ]; then
+  for c in $classes; do
+    python3 squid/scripts/evaluate.py --policies student=$(latest_run squid_student) --classes $c --trials ${TRIALS:-50} \
+      --device cuda:0 --name ${name}_student_$c --out_root /tmp/results > "$SQUID_LOGS_DIR/eval_student_$c.log" 2>&1 &
+  done
+  wait
+  tail -n 2 "$SQUID_LOGS_DIR"/eval_student_*.log
+fi
+tar -C /tmp -czf "$OUT/results.tgz" results
+bring_back distill squid_student
+ls -la "$OUT"

@@ -1,0 +1,19 @@
+#!/usr/bin/env bash
+# Device step 2..: train the four tunnel experts and HP's go2_posture controller side by side on one GPU
+# (one process each: the env step is launch-bound, so concurrent processes fill the GPU), each for BUDGET s
+# of wall time, then bring back the newest checkpoints. RESUME=1 continues each from its newest run.
+set -u
+source tools/device/common.sh
+budget=${1:-520}
+tasks="squid_circle:4096 squid_triangle:2048 squid_half_circle:2048 squid_gap:2048 go2_posture:2048"
+for tn in $tasks; do
+  task=${tn%%:*}; n=${tn##*:}
+  flags=""
+  if [ "${RESUME:-0}" = 1 ] && [ -n "$(latest_run $task)" ]; then flags="--resume --load_run $(basename $(latest_run $task))"; fi
+  python3 squid/scripts/train.py --task=$task --num_envs $n --device cuda:0 --max_iterations 20000 \
+    --max_time $budget train.runner.save_interval=100000 $flags > "$SQUID_LOGS_DIR/train_${task}_$(date +%H%M%S).log" 2>&1 &
+done
+wait
+for f in "$SQUID_LOGS_DIR"/train_*.log; do echo "== $f"; grep -E "Learning iteration|time budget|Error|error" "$f" | tail -2; done
+bring_back train squid_circle squid_triangle squid_half_circle squid_gap go2_posture
+ls -la "$OUT"
