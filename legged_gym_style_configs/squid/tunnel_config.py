@@ -32,6 +32,8 @@ class TunnelRobotCfg(Go2FlatCfg):
         wall_thickness = 0.1  # [m] wall panels this thick stop feet that spawn or land deep in a wall
         stance_half_width = 0.19  # [m] feet's lateral offset, for the floor height under them at spawn
         contact_gap = 0.01  # [m] contacts are generated within this distance of a wall panel
+        panel_friction = 0.5  # [-] = domain_rand.friction_range low end: MuJoCo takes the larger friction of a
+        # contact pair, so panels at 1.0 overrode every robot draw below 1.0 (the privileged friction was wrong)
         spawn_s = 0.4  # [m] spawn this far into the course, on the centerline
         spawn_height = 0.34  # [m] base above the floor, lowered where the ceiling is lower
         exit_margin = 0.3  # [m] the course counts as passed when progress reaches length - exit_margin

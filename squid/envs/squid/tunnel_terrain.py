@@ -107,8 +107,9 @@ class TunnelTerrain:
         self.contact_gap = float(tcfg.contact_gap)
         if self.collision not in COLLISION_MODES:
             raise ValueError(f"tunnel.collision={self.collision!r}; allowed: {', '.join(map(repr, COLLISION_MODES))}")
-        self.window_size = int(getattr(tcfg, "window_size", 192))
-        self.window_radius = float(getattr(tcfg, "window_radius", 0.6))
+        self.panel_friction = float(getattr(tcfg, "panel_friction", 0.5))
+        self.window_size = int(getattr(tcfg, "window_size", 256))
+        self.window_radius = float(getattr(tcfg, "window_radius", 0.65))
         self.num_rows, self.num_cols = self.grid.num_rows, self.grid.num_cols
         self.device = device
         self.mesh_trimesh = self.grid.mesh
@@ -232,7 +233,7 @@ class TunnelTerrain:
         """Return the panels' shape config."""
         # a small contact gap: Newton's default 0.1 m makes every panel within 10 cm of a robot in a narrow
         # tunnel a contact (about 1,000 per robot), which overflows the solver buffers and slows it down
-        return newton.ModelBuilder.ShapeConfig(mu=1.0, gap=self.contact_gap)
+        return newton.ModelBuilder.ShapeConfig(mu=self.panel_friction, gap=self.contact_gap)
 
     def add_window_shapes(self, robot_builder: newton.ModelBuilder) -> int:
         """Add ``window_size`` static boxes to the template world (``"window"`` mode); return the first's index."""

@@ -113,3 +113,19 @@ def test_window_rollout_matches_the_shared_grid():
         if mode == "window":
             assert env.scene.model.shape_count == 2 * env.scene.shape_stride  # no shared shapes at all
     np.testing.assert_allclose(trajectories[0].numpy(), trajectories[1].numpy(), atol=2e-3)
+
+
+def test_window_boxes_leave_the_robots_friction_draw_in_charge():
+    """Window boxes get tunnel.panel_friction (the draw's low end): MuJoCo uses the larger mu of a pair."""
+    from squid.envs.squid.tunnel_robot import TunnelRobot
+
+    cfg = _cfg("squid_circle", num_envs=2, num_blocks=1)
+    cfg.domain_rand.randomize_friction = True
+    env = TunnelRobot(cfg)
+    s = env.scene
+    mu = s.model.shape_material_mu.numpy().reshape(env.num_envs, s.shape_stride)
+    lo = cfg.domain_rand.friction_range[0]
+    assert cfg.tunnel.panel_friction == lo
+    np.testing.assert_allclose(mu[:, s.shapes_per_world:], lo)
+    np.testing.assert_allclose(mu[:, : s.shapes_per_world], env.friction_coeffs.numpy().repeat(s.shapes_per_world, 1))
+    assert np.all(mu[:, : s.shapes_per_world] >= lo)
