@@ -58,3 +58,17 @@ def test_export_on_finish(logs, tmp_path):
     runner = make_runner(logs, str(tmp_path / "run"), cfg)
     runner.learn(1)
     assert {"student.pt", "student.onnx", "export.json"} <= set(os.listdir(tmp_path / "run" / "exported"))
+
+
+def test_max_time_stops_after_the_first_late_iteration_with_its_checkpoint(logs, tmp_path):
+    """learn(n, max_time): a budget already spent stops after iteration 0, whose checkpoint is written."""
+    cfg = small_cfg()
+    cfg.runner.save_interval = 1000
+    cfg.runner.export_on_finish = False
+    run = str(tmp_path / "run")
+    runner = make_runner(logs, run, cfg)
+    runner.learn(50, max_time=1e-6)
+    assert runner.current_learning_iteration == 1
+    assert sorted(f for f in os.listdir(run) if f.startswith("model_")) == ["model_0.pt"]
+    runner.learn(2, max_time=1e-6)  # resumable: the next call goes on from iteration 1
+    assert "model_1.pt" in os.listdir(run)
