@@ -64,6 +64,15 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     return args
 
 
+def _card(device: str) -> str:
+    """Return the name of the card (or CPU) an evaluation ran on, for the report."""
+    import torch
+
+    if str(device).startswith("cuda"):
+        return torch.cuda.get_device_name(torch.device(device))
+    return f"CPU ({os.cpu_count()} cores)"
+
+
 def evaluate(args, on_env=None) -> dict[str, str]:
     """Run every policy on every class x band as ``args`` say, write the report, and return its paths."""
     from squid.eval.policies import load_policy_run
@@ -93,7 +102,7 @@ def evaluate(args, on_env=None) -> dict[str, str]:
             "trials per cell": protocol.trials, "course variants per band": min(protocol.trials, protocol.max_variants),
             "blocks per course": protocol.num_blocks, "seed": protocol.seed, "device": protocol.device,
             "overrides": " ".join(protocol.overrides) or "none", "wall time [s]": round(time.time() - t0, 1),
-            "host": platform.node()}
+            "host": platform.node(), "card": _card(protocol.device)}
     paths = write_report(os.path.join(args.out_root, name), concat(parts), meta, [r.label for r in ablations], args.seed)
     for k, v in paths.items():
         print(f"[evaluate] {k}: {v}")

@@ -5,12 +5,12 @@
 set -u
 source tools/device/common.sh
 budget=${1:-520}
-tasks="squid_circle:4096 squid_triangle:2048 squid_half_circle:2048 squid_gap:2048 go2_posture:2048"
+tasks=${TASKS:-"squid_circle:4096 squid_triangle:2048 squid_half_circle:2048 squid_gap:2048 go2_posture:2048"}
 for tn in $tasks; do
   task=${tn%%:*}; n=${tn##*:}
   flags=""
   if [ "${RESUME:-0}" = 1 ] && [ -n "$(latest_run $task)" ]; then flags="--resume --load_run $(basename $(latest_run $task))"; fi
-  python3 squid/scripts/train.py --task=$task --num_envs $n --device cuda:0 --max_iterations 20000 \
+  python3 squid/scripts/train.py --task=$task --num_envs $n --device ${DEVICE:-cuda:0} --max_iterations 20000 \
     --max_time $budget train.runner.save_interval=100000 $flags > "$SQUID_LOGS_DIR/train_${task}_$(date +%H%M%S).log" 2>&1 &
 done
 wait
