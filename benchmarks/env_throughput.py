@@ -70,14 +70,17 @@ def main() -> None:
     p.add_argument("--ppo_iterations", type=int, default=3, help="timed PPO iterations")
     p.add_argument("overrides", nargs="*", help="env config overrides, e.g. depth.enable=True tunnel.collision=mesh")
     a = p.parse_args()
-    rows = [bench(a.task, n, a.device, a.steps, a.ppo_iterations, a.overrides) for n in a.num_envs]
     card = torch.cuda.get_device_name(0) if a.device.startswith("cuda") else f"CPU ({os.cpu_count()} cores)"
-    print(f"\n{rows[0]['task']} on {card}, torch {torch.__version__}\n")
-    print("| envs | env-steps/s | physics steps/s | PPO iteration [s] | PPO env-steps/s (collect+learn) | build [s] |")
-    print("|---:|---:|---:|---:|---:|---:|")
-    for r in rows:
+    label = a.task + (" " + " ".join(a.overrides) if a.overrides else "")
+    header = (f"\n{label} on {card}, torch {torch.__version__}\n\n"
+              "| envs | env-steps/s | physics steps/s | PPO iteration [s] | PPO env-steps/s (collect+learn) | build [s] |\n"
+              "|---:|---:|---:|---:|---:|---:|")
+    for i, n in enumerate(a.num_envs):  # each row as soon as it is measured: a cut-off run keeps its rows
+        r = bench(a.task, n, a.device, a.steps, a.ppo_iterations, a.overrides)
+        if i == 0:
+            print(header, flush=True)
         print(f"| {r['num_envs']} | {r['env_steps_per_s']:,.0f} | {r['physics_steps_per_s']:,.0f} | "
-              f"{r['ppo_iteration_s']:.3f} | {r['ppo_env_steps_per_s']:,.0f} | {r['build_s']:.1f} |")
+              f"{r['ppo_iteration_s']:.3f} | {r['ppo_env_steps_per_s']:,.0f} | {r['build_s']:.1f} |", flush=True)
 
 
 if __name__ == "__main__":

@@ -5,8 +5,10 @@ set -u
 dev=${DEVICE:-cuda:0}
 steps=${STEPS:-50}
 py=${PYTHON:-python3}
-filter() { grep -E '^\||on NVIDIA|on CPU|Error|Traceback' ; }
-bench() { $py benchmarks/env_throughput.py --device $dev --steps $steps "$@" 2>&1 | filter; }
+# line-buffered: a row printed before a timeout or a lost lease still reaches the log
+filter() { grep --line-buffered -E '^\||on NVIDIA|on CPU|Error|Traceback' ; }
+row_timeout=${ROW_TIMEOUT:-300}
+bench() { timeout $row_timeout $py benchmarks/env_throughput.py --device $dev --steps $steps "$@" 2>&1 | filter; }
 bench --task squid_circle --num_envs 1024 4096 --ppo_iterations 2                        # window collision (default)
 bench --task squid_circle --num_envs 4096 --ppo_iterations 1 depth.enable=True            # + depth camera
 bench --task go2_flat --num_envs 4096 --ppo_iterations 2                                  # flat baseline, same card

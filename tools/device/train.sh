@@ -5,6 +5,10 @@
 set -u
 source tools/device/common.sh
 budget=${1:-520}
+if [ "${PRE_BENCH:-0}" = 1 ]; then  # one clean throughput row first (it also compiles the kernels the runs use)
+  timeout ${BENCH_TIMEOUT:-240} python3 benchmarks/env_throughput.py --task squid_circle --num_envs 4096 --device cuda:0 \
+    --steps 30 --ppo_iterations 2 2>&1 | grep --line-buffered -E '^\||on NVIDIA|Error|Traceback' | tee "$OUT/bench.txt"
+fi
 tasks=${TASKS:-"squid_circle:4096 squid_triangle:2048 squid_half_circle:2048 squid_gap:2048 go2_posture:2048"}
 for tn in $tasks; do
   task=${tn%%:*}; n=${tn##*:}
