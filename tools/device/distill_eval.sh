@@ -5,18 +5,17 @@
 # Brings back the student's checkpoint and one tarball of results, configs, events and logs.
 set -u
 source tools/device/common.sh
-budget=${1:-240}
+budget=${1:-240}  # 0: evaluate only
 name=${NAME:-gpu_$(date +%Y-%m-%d)}
 classes="circle triangle half_circle gap"
 mkdir -p /tmp/results
 teachers="$(latest_run squid_circle) $(latest_run squid_triangle) $(latest_run squid_half_circle) $(latest_run squid_gap)"
-python3 squid/scripts/distill.py --teachers $teachers --num_envs ${DISTILL_ENVS:-4096} --device ${DEVICE:-cuda:0} \
+[ "$budget" -gt 0 ] && python3 squid/scripts/distill.py --teachers $teachers --num_envs ${DISTILL_ENVS:-4096} --device ${DEVICE:-cuda:0} \
   --max_iterations 20000 --max_time $budget train.runner.save_interval=100000 > "$SQUID_LOGS_DIR/distill.log" 2>&1 &
-dpid=$!
 policies="circle=$(latest_run squid_circle) triangle=$(latest_run squid_triangle) half_circle=$(latest_run squid_half_circle)"
 policies="$policies gap=$(latest_run squid_gap) hp=hp:$(latest_run go2_posture)"
 for c in $classes; do
-  python3 squid/scripts/evaluate.py --policies $policies --classes $c --trials ${TRIALS:-50} ${EVAL_FLAGS:-} --device ${DEVICE:-cuda:0} \
+  timeout ${EVAL_TIMEOUT:-3000} python3 squid/scripts/evaluate.py --policies $policies --classes $c --trials ${TRIALS:-50} ${EVAL_FLAGS:-} --device ${DEVICE:-cuda:0} \
     --name ${name}_experts_$c --out_root /tmp/results > "$SQUID_LOGS_DIR/eval_experts_$c.log" 2>&1 &
 done
 wait
@@ -24,12 +23,13 @@ grep -E "Learning iteration|time budget|exported|Error|error" "$SQUID_LOGS_DIR/d
 tail -n 2 "$SQUID_LOGS_DIR"/eval_experts_*.log
 if [ -n "$(latest_run squid_student)" ]; then
   for c in $classes; do
-    python3 squid/scripts/evaluate.py --policies student=$(latest_run squid_student) --classes $c --trials ${TRIALS:-50} \
+    timeout ${EVAL_TIMEOUT:-3000} python3 squid/scripts/evaluate.py --policies student=$(latest_run squid_student) --classes $c --trials ${TRIALS:-50} \
       ${EVAL_FLAGS:-} --device ${DEVICE:-cuda:0} --name ${name}_student_$c --out_root /tmp/results > "$SQUID_LOGS_DIR/eval_student_$c.log" 2>&1 &
   done
   wait
   tail -n 2 "$SQUID_LOGS_DIR"/eval_student_*.log
 fi
+cp "$SQUID_LOGS_DIR"/eval_*.log /tmp/results/ 2>/dev/null
 tar -C /tmp -czf "$OUT/results.tgz" results
-bring_back distill squid_student
+[ "$budget" -gt 0 ] && bring_back distill squid_student
 ls -la "$OUT"
