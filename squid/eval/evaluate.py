@@ -64,13 +64,14 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     return args
 
 
-def _card(device: str) -> str:
-    """Return the name of the card (or CPU) an evaluation ran on, for the report."""
+def _run_meta(protocol, t0: float) -> dict:
+    """Return the report lines every evaluation shares: device, card, overrides, wall time, host."""
     import torch
 
-    if str(device).startswith("cuda"):
-        return torch.cuda.get_device_name(torch.device(device))
-    return f"CPU ({os.cpu_count()} cores)"
+    card = torch.cuda.get_device_name(torch.device(protocol.device)) if str(protocol.device).startswith("cuda") \
+        else f"CPU ({os.cpu_count()} cores)"
+    return {"device": protocol.device, "card": card, "overrides": " ".join(protocol.overrides) or "none",
+            "wall time [s]": round(time.time() - t0, 1), "host": platform.node()}
 
 
 def evaluate(args, on_env=None) -> dict[str, str]:
@@ -100,9 +101,7 @@ def evaluate(args, on_env=None) -> dict[str, str]:
             "ablations": ", ".join(f"{r.label} ({r.kind}: {r.checkpoint})" for r in ablations) or "none",
             "classes": ", ".join(protocol.classes), "bands": ", ".join(protocol.bands),
             "trials per cell": protocol.trials, "course variants per band": min(protocol.trials, protocol.max_variants),
-            "blocks per course": protocol.num_blocks, "seed": protocol.seed, "device": protocol.device,
-            "overrides": " ".join(protocol.overrides) or "none", "wall time [s]": round(time.time() - t0, 1),
-            "host": platform.node(), "card": _card(protocol.device)}
+            "blocks per course": protocol.num_blocks, "seed": protocol.seed, **_run_meta(protocol, t0)}
     paths = write_report(os.path.join(args.out_root, name), concat(parts), meta, [r.label for r in ablations], args.seed)
     for k, v in paths.items():
         print(f"[evaluate] {k}: {v}")
@@ -126,8 +125,7 @@ def _evaluate_scenarios(args, runs, protocol, on_env=None) -> dict[str, str]:
             "protocol": "real-world: success = >= 80 % of the course length before a reset",
             "trials per scenario": protocol.trials, "segments per course (1 m each)": protocol.num_blocks,
             "depth noise model (students)": protocol.depth_noise_model, "seed": protocol.seed,
-            "device": protocol.device, "overrides": " ".join(protocol.overrides) or "none",
-            "wall time [s]": round(time.time() - t0, 1), "host": platform.node()}
+            **_run_meta(protocol, t0)}
     paths = write_scenario_report(os.path.join(args.out_root, name), concat(parts), meta, args.seed)
     for k, v in paths.items():
         print(f"[evaluate] {k}: {v}")
