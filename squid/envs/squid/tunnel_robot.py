@@ -1,6 +1,7 @@
 """``TunnelRobot``: the Go2 inside procedural tunnel courses, the paper's training task for every class.
 
-Adds to ``LeggedRobot``: the tunnel grid as static geometry, spawning at each course's entry, commands along
+Adds to ``LeggedRobot``: the tunnel walls as collision geometry (by default each world's collision window of nearby
+panels, refilled every step), spawning at each course's entry, commands along
 the centreline (forward speed, yaw rate from the heading error), the Warp height scan and depth camera,
 the tunnel terminations, the progress curriculum, and per-class, per-band episode metrics.
 """
