@@ -382,14 +382,7 @@ def render_panels(panels: list[tuple[str, str]], out: str, step: int | None = No
         draw_frame(ax, data, at, [env], view_half=view_half)
         view_into_tunnel(ax, data, at, env)
         ax.set_title(f"{name} (step {at})", fontsize=10)
-    if title:
-        fig.suptitle(title, fontsize=11)
-    if caption:
-        fig.text(0.5, 0.01, caption, ha="center", va="bottom", fontsize=8.5, wrap=True)
-    fig.tight_layout(rect=(0, 0.07 if caption else 0, 1, 0.95 if title else 1))
-    fig.savefig(out, dpi=dpi)
-    plt.close(fig)
-    return out
+    return _finish(fig, out, title, caption, dpi, bottom=0.07, top=0.95)
 
 
 def render_sensors(path: str, out: str, step: int | None = None, env: int = 0, title: str | None = None,
@@ -428,14 +421,7 @@ def render_sensors(path: str, out: str, step: int | None = None, env: int = 0, t
     view_into_tunnel(ax, data, at, env, elev=35.0, side=50.0)
     n = len(data.height_scan.get(env, (None, [[]]))[1][-1])
     ax.set_title(f"height scan ({n} points, blue) under the robot", fontsize=10)
-    if title:
-        fig.suptitle(title, fontsize=11)
-    if caption:
-        fig.text(0.5, 0.01, caption, ha="center", va="bottom", fontsize=8.5, wrap=True)
-    fig.tight_layout(rect=(0, 0.1 if caption else 0, 1, 0.94 if title else 1))
-    fig.savefig(out, dpi=dpi)
-    plt.close(fig)
-    return out
+    return _finish(fig, out, title, caption, dpi, bottom=0.1, top=0.94)
 
 
 def main(argv=None) -> None:
@@ -457,3 +443,17 @@ def main(argv=None) -> None:
 
 if __name__ == "__main__":
     main()
+
+
+def _finish(fig, out: str, title: str | None, caption: str | None, dpi: int, bottom: float, top: float) -> str:
+    """Add the optional title and caption, leaving ``bottom``/``top`` figure fractions for them; save, close."""
+    import matplotlib.pyplot as plt
+
+    if title:
+        fig.suptitle(title, fontsize=11)
+    if caption:
+        fig.text(0.5, 0.01, caption, ha="center", va="bottom", fontsize=8.5, wrap=True)
+    fig.tight_layout(rect=(0, bottom if caption else 0, 1, top if title else 1))
+    fig.savefig(out, dpi=dpi)
+    plt.close(fig)
+    return out

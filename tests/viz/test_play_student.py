@@ -137,3 +137,15 @@ def test_student_policy_carries_and_resets_gru_state(student_run, monkeypatch):
         assert not torch.allclose(a1, a2)
         policy.reset(torch.tensor([True, False]))
         assert torch.all(policy.hidden[:, 0] == 0) and policy.hidden[:, 1].abs().sum() > 0
+
+
+def test_sensor_and_panel_figures_render_from_the_recording(played, tmp_path):
+    """render_sensors (depth + height scan) and render_panels write titled, captioned PNGs from the .rrd."""
+    import os
+
+    from squid.viz.render_frames import render_panels, render_sensors
+
+    rrd = str(played[0])
+    sensors = render_sensors(rrd, str(tmp_path / "s.png"), title="sensors", caption="a caption")
+    panels = render_panels([(rrd, "student")], str(tmp_path / "p.png"), title="panels", caption="a caption")
+    assert os.path.getsize(sensors) > 10_000 and os.path.getsize(panels) > 10_000
