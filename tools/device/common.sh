@@ -13,3 +13,10 @@ bring_back() {
   done
   tar -C "$SQUID_LOGS_DIR" -czf "$OUT/${tag}_runs.tgz" --exclude='model_*.pt' --exclude='git' . 2>/dev/null
 }
+# A machine taken back loses /tmp: runs carried in under logs/ (tools/device/unpack.sh put them there) seed it
+# again, so RESUME=1 and the teachers of distill_eval.sh find them on a fresh machine too.
+for d in logs/*/*/; do
+  [ -f "$d/config.json" ] && ls "$d"model_*.pt > /dev/null 2>&1 || continue
+  dest="$SQUID_LOGS_DIR/${d#logs/}"
+  [ -d "$dest" ] || { mkdir -p "$(dirname "$dest")"; cp -r "$d" "$dest"; }
+done

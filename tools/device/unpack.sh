@@ -1,0 +1,14 @@
+#!/usr/bin/env bash
+# Here, after a device call: put what bring_back returned (FILES_AT) back into logs/<experiment>/<run>/ —
+# the tarball's configs, events and train logs, and each `<experiment>__<run>__model_<it>.pt` — so that the
+# next call can carry `logs` and resume on a fresh machine. Usage: bash tools/device/unpack.sh FILES_AT
+set -eu
+src=$1
+for t in "$src"/*_runs.tgz; do [ -f "$t" ] && tar -C logs -xzf "$t" --exclude='./train_*.log' --exclude='./distill.log' --exclude='./eval_*.log'; done
+mkdir -p logs/device_logs
+for t in "$src"/*_runs.tgz; do [ -f "$t" ] && tar -C logs/device_logs -xzf "$t" --wildcards './*.log' 2>/dev/null || true; done
+for f in "$src"/*__*__model_*.pt; do
+  [ -f "$f" ] || continue
+  b=$(basename "$f"); exp=${b%%__*}; rest=${b#*__}; run=${rest%%__*}; ck=${rest#*__}
+  mkdir -p "logs/$exp/$run" && cp "$f" "logs/$exp/$run/$ck" && echo "unpack: logs/$exp/$run/$ck"
+done
