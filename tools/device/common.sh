@@ -20,3 +20,15 @@ for d in logs/*/*/; do
   dest="$SQUID_LOGS_DIR/${d#logs/}"
   [ -d "$dest" ] || { mkdir -p "$(dirname "$dest")"; cp -r "$d" "$dest"; }
 done
+# Warp's kernel cache: a cold machine spends ~2-3 min compiling Newton's, MuJoCo-Warp's and our CUDA kernels.
+# save_kernel_cache brings the CUDA artifacts back (.device/warp_cache.tgz here); carried in, it is restored once.
+WARP_CACHE=$(python3 -c "import warp as wp; wp.config.quiet=True; wp.init(); print(wp.config.kernel_cache_dir)" 2>/dev/null | tail -1)
+if [ -f .device/warp_cache.tgz ] && [ -n "$WARP_CACHE" ] && [ ! -f /tmp/.warp_cache_restored ]; then
+  mkdir -p "$WARP_CACHE" && tar -C "$WARP_CACHE" -xzf .device/warp_cache.tgz && touch /tmp/.warp_cache_restored \
+    && echo "common: restored $(ls "$WARP_CACHE" | wc -l) cached Warp modules"
+fi
+save_kernel_cache() {
+  [ -n "$WARP_CACHE" ] && [ -d "$WARP_CACHE" ] || return 0
+  tar -C "$WARP_CACHE" -czf "$OUT/warp_cache.tgz" --exclude='*.o' --exclude='*.cpp' . 2>/dev/null
+  if [ "$(stat -c %s "$OUT/warp_cache.tgz")" -gt 16000000 ]; then echo "common: kernel cache over 16 MB, not brought back"; rm "$OUT/warp_cache.tgz"; fi
+}

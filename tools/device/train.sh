@@ -20,4 +20,5 @@ done
 wait
 for f in "$SQUID_LOGS_DIR"/train_*.log; do echo "== $f"; grep -E "Learning iteration|time budget|Error|error" "$f" | tail -2; done
 bring_back train squid_circle squid_triangle squid_half_circle squid_gap go2_posture
+save_kernel_cache
 ls -la "$OUT"
