@@ -8,7 +8,7 @@ bring_back() {
   local tag=$1; shift
   for exp in "$@"; do
     run=$(latest_run "$exp"); [ -n "$run" ] || continue
-    ck=$(ls "$run"/model_*.pt 2>/dev/null | sort -t_ -k2 -n | tail -1)
+    ck=$(ls "$run"/model_*.pt 2>/dev/null | sort -V | tail -1)
     [ -n "$ck" ] && cp "$ck" "$OUT/${exp}__$(basename "$run")__$(basename "$ck")"
   done
   tar -C "$SQUID_LOGS_DIR" -czf "$OUT/${tag}_runs.tgz" --exclude='model_*.pt' --exclude='git' . 2>/dev/null

@@ -14,6 +14,15 @@ from squid.tunnels.difficulty import BANDS
 METRICS = ("success", "completion_time", "collisions_per_m", "energy_per_m", "distance")
 
 
+def collision_onsets(touching: torch.Tensor, was_touching: torch.Tensor) -> torch.Tensor:
+    """Return per env the number of shapes whose wall contact began this step (True now, False before).
+
+    The paper's collision frequency counts body collisions, i.e. events: a thigh resting on the wall for a
+    second is one collision, not fifty (counting contact steps gave hundreds per metre in a circle tunnel).
+    """
+    return torch.sum(touching & ~was_touching, dim=-1).float()
+
+
 def episode_figures(success, time, distance, collisions, energy) -> dict[str, torch.Tensor]:
     """Return one episode's metrics per env: paper Eq. 2 energy E = (1/d) sum |tau| dt [J/m], collisions/m."""
     d = torch.clamp(distance, min=1e-3)

@@ -19,7 +19,7 @@ from squid.envs.sensors import DepthAugmentation, DepthCamera, HeightScanner
 from squid.envs.sensors.depth_augment import noise_model_cfg
 from squid.envs.squid.collision_window import CollisionWindow
 from squid.envs.squid.curriculum import update_levels
-from squid.envs.squid.tunnel_metrics import TunnelMetrics
+from squid.envs.squid.tunnel_metrics import TunnelMetrics, collision_onsets
 from squid.envs.squid.tunnel_terrain import TunnelTerrain
 from squid.utils.math import quat_from_yaw, quat_mul, wrap_to_pi, yaw_from_quat
 
@@ -86,7 +86,8 @@ class TunnelRobot(LeggedRobot):
         """Add the tunnel buffers: episode collision count, metrics and per-env course geometry."""
         super()._init_buffers()
         n = self.num_envs
-        self.collision_count = torch.zeros(n, device=self.device)
+        self.collision_count = torch.zeros(n, device=self.device)  # collision events this episode (metric)
+        self.wall_touching = torch.zeros(n, len(self.penalised_shapes), dtype=torch.bool, device=self.device)
         self.success_buf = torch.zeros(n, dtype=torch.bool, device=self.device)
         self.termination_reasons["left_tunnel"] = torch.zeros_like(self.reset_buf)
         self.metrics = TunnelMetrics(self.terrain.class_names, n, self.device)
@@ -161,7 +162,9 @@ class TunnelRobot(LeggedRobot):
         err = wrap_to_pi(target - yaw_from_quat(self.base_quat))
         lo, hi = c.ranges.ang_vel_yaw
         self.commands[:, 2] = torch.clamp(c.heading_gain * err, lo, hi)
-        self.collision_count += self._reward_collision()
+        touching = self.shape_in_contact & self.penalised_shapes
+        self.collision_count += collision_onsets(touching, self.wall_touching)
+        self.wall_touching.copy_(touching)
 
     def check_overflow(self) -> None:
         """Also raise if a collision window was too small for the panels near its robot."""
@@ -197,6 +200,7 @@ class TunnelRobot(LeggedRobot):
             self.levels = torch.where(mask, new, self.levels)
         self.progress = torch.where(mask, torch.zeros_like(self.progress), self.progress)
         self.collision_count *= ~mask
+        self.wall_touching &= ~mask.unsqueeze(-1)
         if self.collision_window is not None:
             self.collision_window.set_cells(self.levels * self.terrain.num_cols + self.cols)
         cell = (self.levels, self.cols)

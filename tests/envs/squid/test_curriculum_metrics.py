@@ -3,7 +3,7 @@
 import torch
 
 from squid.envs.squid.curriculum import update_levels
-from squid.envs.squid.tunnel_metrics import TunnelMetrics, episode_figures
+from squid.envs.squid.tunnel_metrics import TunnelMetrics, collision_onsets, episode_figures
 
 
 def test_levels_move_up_on_pass_down_on_short_progress():
@@ -35,6 +35,17 @@ def test_energy_per_metre_is_eq2_of_a_torque_trace():
     assert abs(float(f["energy_per_m"][0]) - 0.0775 / 0.25) < 1e-6
     assert abs(float(f["collisions_per_m"][0]) - 12.0) < 1e-6
     assert float(f["success"][0]) == 1.0
+
+
+def test_a_held_contact_is_one_collision_and_a_new_touch_another():
+    """Collision events count contact onsets per shape: touch, hold, hold, release, touch again = 2 events."""
+    trace = [[1, 0], [1, 0], [1, 1], [0, 1], [1, 0]]  # two shapes of one env over five steps
+    prev, total = torch.zeros(1, 2, dtype=torch.bool), 0.0
+    for row in trace:
+        now = torch.tensor([row], dtype=torch.bool)
+        total += float(collision_onsets(now, prev)[0])
+        prev = now
+    assert total == 3.0  # shape 0 at steps 0 and 4, shape 1 at step 2
 
 
 def test_grouped_means_follow_the_last_finished_episode():

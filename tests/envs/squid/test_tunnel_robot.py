@@ -138,12 +138,19 @@ def test_collision_counter_sees_a_forced_wall_contact_and_not_the_feet(env):
         env.step(torch.zeros(env.num_envs, env.num_actions))
     assert env.foot_contact.any(), "the feet should rest on the tunnel floor"
     standing = env._reward_collision().clone()
+    settling = float(env.collision_count[0])  # events while the robot settled after its spawn
     # lift env 0 so that its base presses into the ceiling of the circle
     env.joint_q[0, 2] += env.ceiling_clearance[0] - 0.02
     env.scene.reset_worlds(wp.from_torch(torch.tensor([True] + [False] * (env.num_envs - 1))))
-    env.step(torch.zeros(env.num_envs, env.num_actions))
+    _, _, dones, _ = env.step(torch.zeros(env.num_envs, env.num_actions))
     assert float(standing.sum()) == 0.0
-    assert float(env._reward_collision()[0]) >= 1.0
+    pressed = float(env._reward_collision()[0])
+    assert pressed >= 1.0
+    # the hard ceiling contact ends the episode; its metric counts the touch as events (one per shape that
+    # began touching), not once per step held
+    assert bool(dones[0])
+    events = float(env.metrics.last["collisions_per_m"][0] * torch.clamp(env.metrics.last["distance"][0], min=1e-3))
+    assert 1.0 <= round(events - settling, 3) <= pressed
 
 
 def test_success_when_the_base_reaches_the_exit(env):
