@@ -279,7 +279,10 @@ class TunnelRobot(LeggedRobot):
         return {"levels": self.levels.cpu(), "cols": self.cols.cpu()}
 
     def set_state(self, state: dict) -> None:
-        """Restore the curriculum state from a checkpoint when the env count matches."""
+        """Restore the curriculum state from a checkpoint when the env count matches, respawning every robot.
+
+        The respawn matters: progress is measured along the course of (level, col), so changing the cell under
+        a standing robot would read its position on another course (resumed runs logged instant successes).
+        """
         if state and len(state["levels"]) == self.num_envs:
-            self.levels = state["levels"].to(self.device)
-            self.cols = state["cols"].to(self.device)
+            self.assign_courses(state["levels"], state["cols"])

@@ -153,6 +153,22 @@ def test_collision_counter_sees_a_forced_wall_contact_and_not_the_feet(env):
     assert 1.0 <= round(events - settling, 3) <= pressed
 
 
+def test_restored_curriculum_state_respawns_robots_on_their_courses(env):
+    """set_state (resume) moves every robot to the entry of its restored course: no instant success."""
+    env.reset_idx(torch.ones(env.num_envs, dtype=torch.bool))
+    for _ in range(3):
+        env.step(torch.zeros(env.num_envs, env.num_actions))
+    state = env.get_state()
+    state["levels"] = (state["levels"] + 1) % env.terrain.num_rows  # other rows than the robots stand on
+    env.set_state(state)
+    torch.testing.assert_close(env.levels.cpu(), state["levels"])
+    spawn = env.spawn_cells["point"][env.levels, env.cols]
+    torch.testing.assert_close(env.base_pos[:, :2], spawn[:, :2], atol=1e-3, rtol=0)
+    _, _, dones, _ = env.step(torch.zeros(env.num_envs, env.num_actions))
+    assert float(env.progress.max()) < 0.5
+    assert not bool(env.success_buf.any())
+
+
 def test_success_when_the_base_reaches_the_exit(env):
     """Teleporting a robot to the course exit ends its episode as a success (a truncation, not a failure)."""
     env.reset_idx(torch.ones(env.num_envs, dtype=torch.bool))
