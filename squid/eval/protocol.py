@@ -20,7 +20,7 @@ from squid.tunnels import BANDS
 # sections the protocol owns; the rest (observations, control, init pose, sim) comes from the policy's own run
 PROTOCOL_SECTIONS = ("tunnel", "commands", "termination", "domain_rand")
 FAILURE_REASONS = ("contact", "orientation", "left_tunnel")
-SCENARIO_NCONMAX, SCENARIO_NJMAX = 256, 1024  # contact / constraint buffers per world of scenario envs
+EVAL_NCONMAX, EVAL_NJMAX = 256, 1024  # contact / constraint buffers per world of evaluation envs
 
 
 @dataclass
@@ -89,9 +89,10 @@ def eval_env_cfg(policy, kind, tunnel_class: str, layout: TrialLayout, protocol:
     if protocol.scenario:  # before the overrides, which win (env.depth.noise_model=default, env.sim.nconmax=...)
         if hasattr(env_cfg, "depth"):
             env_cfg.depth.noise_model, env_cfg.depth.augment = protocol.depth_noise_model, True
-        # a Go2 jammed in the 0.20 m circle touches many wall panels: 96/384 overflows, so size the buffers up
-        env_cfg.sim.nconmax = max(int(env_cfg.sim.nconmax), SCENARIO_NCONMAX)
-        env_cfg.sim.njmax = max(int(env_cfg.sim.njmax), SCENARIO_NJMAX)
+    # a Go2 jammed in a tunnel it was not trained for (the 0.20 m circle scenario; the circle expert in a
+    # triangle: 3188 contacts over 24 worlds) touches many wall panels: 96/384 overflows, so size the buffers up
+    env_cfg.sim.nconmax = max(int(env_cfg.sim.nconmax), EVAL_NCONMAX)
+    env_cfg.sim.njmax = max(int(env_cfg.sim.njmax), EVAL_NJMAX)
     apply_overrides(env_cfg, [o[len("env."):] for o in protocol.overrides if o.startswith("env.")], "env")
     t = env_cfg.tunnel  # layout-critical fields last: overrides cannot break the trial layout
     t.tunnel_classes, t.bands, t.num_cols, t.curriculum = [tunnel_class], list(layout.bands), layout.num_cols, False
