@@ -1,0 +1,40 @@
+"""plot_training joins the scalars of a resumed run's folders by iteration and draws several runs together."""
+
+import os
+import sys
+
+import pytest
+from torch.utils.tensorboard import SummaryWriter
+
+sys.path.insert(0, os.path.join(os.path.dirname(__file__), "..", "..", "squid", "scripts"))
+from plot_training import _parse_curve, load_scalars, plot_curves  # noqa: E402
+
+
+def _write(run_dir, steps, value):
+    w = SummaryWriter(log_dir=str(run_dir))
+    for s in steps:
+        w.add_scalar("Train/mean_reward", value(s), s)
+    w.close()
+
+
+def test_resumed_folders_join_by_iteration_and_later_runs_win(tmp_path):
+    first, second = tmp_path / "2026-01-01_00-00-00", tmp_path / "2026-01-01_01-00-00"
+    _write(first, range(0, 6), lambda s: float(s))
+    _write(second, range(5, 10), lambda s: 100.0 + s)  # resumed at 5: its value of 5 replaces the first's
+    series = load_scalars([str(first), str(second)])["Train/mean_reward"]
+    assert [s for s, _ in series] == list(range(10))
+    assert dict(series)[4] == 4.0 and dict(series)[5] == 105.0 and dict(series)[9] == 109.0
+
+
+def test_curves_of_several_runs_make_one_png(tmp_path):
+    for name in ("a", "b"):
+        _write(tmp_path / name / "run", range(3), lambda s: float(s))
+    out = plot_curves({"a": [str(tmp_path / "a" / "run")], "b": [str(tmp_path / "b" / "run")]},
+                      str(tmp_path / "fig.png"), ["Train/mean_reward"])
+    assert os.path.getsize(out) > 1000
+    label, dirs = _parse_curve(f"a={tmp_path}/a/*")
+    assert label == "a" and dirs == [str(tmp_path / "a" / "run")]
+    with pytest.raises(Exception, match="LABEL=GLOB"):
+        _parse_curve(f"c={tmp_path}/nothing/*")
+    with pytest.raises(ValueError, match="available"):
+        plot_curves({"a": [str(tmp_path / "a" / "run")]}, str(tmp_path / "x.png"), ["Nope/tag"])
