@@ -1,7 +1,8 @@
 """Plot learning curves from tensorboard events into a PNG.
 
     python squid/scripts/plot_training.py logs/go2_flat/<run> --out docs/figures/go2_flat_curves.png
-    python squid/scripts/plot_training.py logs/squid_circle/<run1> logs/squid_circle/<run2> --out circle.png
+    python squid/scripts/plot_training.py logs/squid_circle/<run1> logs/squid_circle/<run2> --out circle.png \
+        --metrics_out logs/squid_circle/<run2>/metrics.json
     python squid/scripts/plot_training.py --curve circle=logs/squid_circle/* --curve gap=logs/squid_gap/* \
         --tags Train/mean_reward --out experts.png
 
@@ -11,6 +12,7 @@ scalars are joined by iteration. ``--curve LABEL=GLOB`` draws several such train
 
 import argparse
 import glob
+import json
 import os
 
 import matplotlib
@@ -34,6 +36,15 @@ def load_scalars(run_dirs: list[str]) -> dict[str, list[tuple[int, float]]]:
         for tag in acc.Tags()["scalars"]:
             series.setdefault(tag, {}).update({e.step: e.value for e in acc.Scalars(tag)})
     return {tag: sorted(s.items()) for tag, s in series.items()}
+
+
+def final_metrics(run_dirs: list[str]) -> dict:
+    """Return the last value of every scalar and the last iteration of a (resumed) run, for metrics.json."""
+    series = load_scalars(run_dirs)
+    last = {tag: s[-1][1] for tag, s in series.items()}
+    steps = [s[-1][0] for tag, s in series.items() if not tag.endswith("/time")]  # "/time" tags step in seconds
+    return {"iteration": max(steps), "runs": [os.path.basename(os.path.normpath(d))
+            for d in run_dirs], "last": last}
 
 
 def plot_curves(curves: dict[str, list[str]], out: str, tags: list[str], title: str | None = None) -> str:
@@ -87,6 +98,7 @@ if __name__ == "__main__":
     p.add_argument("--out", required=True)
     p.add_argument("--tags", nargs="+", default=DEFAULT_TAGS)
     p.add_argument("--title", default=None)
+    p.add_argument("--metrics_out", default=None, help="also write the final values of the run folders as JSON")
     a = p.parse_args()
     if bool(a.run_dirs) == bool(a.curve):
         p.error("give run folders or --curve LABEL=GLOB (one of the two)")
@@ -94,3 +106,7 @@ if __name__ == "__main__":
         print(plot_curves(dict(a.curve), a.out, a.tags, a.title))
     else:
         print(plot_run(a.run_dirs, a.out, a.tags, a.title))
+        if a.metrics_out:
+            with open(a.metrics_out, "w") as f:
+                json.dump(final_metrics(a.run_dirs), f, indent=1, sort_keys=True)
+            print(a.metrics_out)

@@ -80,9 +80,19 @@ class SquidOnPolicyRunner(OnPolicyRunner):
         self.logger.save_model(path, self.current_learning_iteration)
 
     def load(self, path: str, load_cfg: dict | None = None, strict: bool = True, map_location: str | None = None):
-        """Load a checkpoint, and restore the env's saved state when the env supports it."""
-        infos = super().load(path, load_cfg=load_cfg, strict=strict, map_location=map_location or self.device)
-        env_state = (infos or {}).get("env_state")
+        """Load a checkpoint, and restore the env's saved state when the env supports it.
+
+        A small release checkpoint (``python -m squid.utils.release``: no optimizer state) resumes too, with a
+        fresh Adam and the configured learning rate; rsl-rl's own load would fail on the missing key.
+        """
+        saved = torch.load(path, weights_only=False, map_location=map_location or self.device)
+        if "optimizer_state_dict" not in saved:
+            load_cfg = {**(load_cfg or {"actor": True, "critic": True, "iteration": True, "rnd": True}), "optimizer": False}
+            print(f"[train] {path} holds no optimizer state (a release checkpoint): Adam starts fresh")
+        if self.alg.load(saved, load_cfg, strict):
+            self.current_learning_iteration = saved["iter"]
+        infos = saved.get("infos") or {}
+        env_state = infos.get("env_state")
         if env_state is not None and hasattr(self.env, "set_state"):
             self.env.set_state(env_state)
         return infos

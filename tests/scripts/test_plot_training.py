@@ -7,7 +7,7 @@ import pytest
 from torch.utils.tensorboard import SummaryWriter
 
 sys.path.insert(0, os.path.join(os.path.dirname(__file__), "..", "..", "squid", "scripts"))
-from plot_training import _parse_curve, load_scalars, plot_curves  # noqa: E402
+from plot_training import _parse_curve, final_metrics, load_scalars, plot_curves  # noqa: E402
 
 
 def _write(run_dir, steps, value):
@@ -38,3 +38,13 @@ def test_curves_of_several_runs_make_one_png(tmp_path):
         _parse_curve(f"c={tmp_path}/nothing/*")
     with pytest.raises(ValueError, match="available"):
         plot_curves({"a": [str(tmp_path / "a" / "run")]}, str(tmp_path / "x.png"), ["Nope/tag"])
+
+
+def test_final_metrics_name_the_last_iteration_and_values(tmp_path):
+    _write(tmp_path / "r1", range(4), lambda s: float(s))
+    _write(tmp_path / "r2", range(3, 8), lambda s: 10.0 * s)
+    w = SummaryWriter(log_dir=str(tmp_path / "r2"))
+    w.add_scalar("Train/mean_reward/time", 1.0, 400)  # rsl-rl's wall-time series step in seconds
+    w.close()
+    m = final_metrics([str(tmp_path / "r1"), str(tmp_path / "r2")])
+    assert m["iteration"] == 7 and m["runs"] == ["r1", "r2"] and m["last"]["Train/mean_reward"] == 70.0

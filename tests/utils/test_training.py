@@ -109,6 +109,28 @@ def test_checkpoint_restores_iteration_weights_and_optimizer(trained, env, tmp_p
     torch.testing.assert_close(a.get_inference_policy()(obs), b.get_inference_policy()(obs), rtol=0, atol=0)
 
 
+def test_release_checkpoint_drops_the_optimizer_and_still_loads_and_resumes(trained, env, tmp_path):
+    from squid.utils.release import release_checkpoint
+
+    path = str(tmp_path / "model_7.pt")
+    trained.save(path)
+    before, after = release_checkpoint(path)
+    assert after < before
+    saved = torch.load(path, weights_only=False)
+    assert "optimizer_state_dict" not in saved and saved["iter"] == 7 and "env_state" in saved["infos"]
+    b = SquidOnPolicyRunner(env, _small_runner_dict(), log_dir=None, device="cpu")
+    b.load(path)
+    assert b.current_learning_iteration == 7
+    obs = env.get_observations()
+    torch.testing.assert_close(trained.get_inference_policy()(obs), b.get_inference_policy()(obs), rtol=0, atol=0)
+    assert not b.alg.optimizer.state_dict()["state"]  # Adam starts fresh
+    with pytest.raises(FileNotFoundError, match="no checkpoint"):
+        release_checkpoint(str(tmp_path / "missing.pt"))
+    torch.save({"x": 1}, tmp_path / "other.pt")
+    with pytest.raises(ValueError, match="not a training checkpoint"):
+        release_checkpoint(str(tmp_path / "other.pt"))
+
+
 def test_a_failing_save_leaves_the_previous_checkpoint_intact(trained, tmp_path, monkeypatch):
     a = trained
     path = tmp_path / "model_7.pt"
