@@ -179,8 +179,9 @@ def load_play_policy(env, run: PlayRun, train_cfg):
 
     cfg = ppo_runner_dict(train_cfg)
     runner = SquidOnPolicyRunner(env, cfg, log_dir=None, device=str(env.device))
-    # OnPolicyRunner.load, not ours: play starts fresh envs instead of restoring a training curriculum state
-    OnPolicyRunner.load(runner, run.checkpoint, map_location=str(env.device))
+    # OnPolicyRunner.load, not ours: play starts fresh envs instead of restoring a training curriculum state;
+    # models only, so committed release checkpoints (no optimizer state) play too
+    OnPolicyRunner.load(runner, run.checkpoint, load_cfg={"actor": True, "critic": True}, map_location=str(env.device))
     return runner, runner.get_inference_policy(device=str(env.device))
 
 

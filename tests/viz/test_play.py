@@ -26,6 +26,7 @@ def tiny_run(tmp_path_factory):
     """Return (logs_root, run_dir, env, runner): a go2_flat run folder with config.json and model_3.pt."""
     from squid.envs import task_registry
     from squid.utils.helpers import save_run_config
+    from squid.utils.release import release_checkpoint
     from squid.utils.runner import SquidOnPolicyRunner
     from squid.utils.training import make_env, ppo_runner_dict
 
@@ -44,6 +45,7 @@ def tiny_run(tmp_path_factory):
         runner.alg.actor.obs_normalizer._std.uniform_(0.5, 2.0)
     runner.current_learning_iteration = ITERATION
     runner.save(str(run_dir / f"model_{ITERATION}.pt"))
+    release_checkpoint(str(run_dir / f"model_{ITERATION}.pt"))  # committed checkpoints carry no optimizer state
     return root, run_dir, env, runner
 
 
