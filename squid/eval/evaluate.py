@@ -64,6 +64,12 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     return args
 
 
+def _shown(path: str) -> str:
+    """Return ``path`` relative to the working directory when it lies below it (reports travel with the repo)."""
+    rel = os.path.relpath(os.path.abspath(path))
+    return path if rel.startswith("..") else rel
+
+
 def _run_meta(protocol, t0: float) -> dict:
     """Return the report lines every evaluation shares: device, card, overrides, wall time, host."""
     import torch
@@ -97,7 +103,7 @@ def evaluate(args, on_env=None) -> dict[str, str]:
             parts.append(run_class(run, cls, protocol, on_env=on_env))
             print(f"[evaluate] {run.label} ({run.kind}) on {cls}: {time.time() - t1:.1f} s")
     name = args.name or time.strftime("%Y-%m-%d_%H-%M-%S")
-    meta = {"name": name, "policies": ", ".join(f"{r.label} ({r.kind}: {r.checkpoint})" for r in runs),
+    meta = {"name": name, "policies": ", ".join(f"{r.label} ({r.kind}: {_shown(r.checkpoint)})" for r in runs),
             "ablations": ", ".join(f"{r.label} ({r.kind}: {r.checkpoint})" for r in ablations) or "none",
             "classes": ", ".join(protocol.classes), "bands": ", ".join(protocol.bands),
             "trials per cell": protocol.trials, "course variants per band": min(protocol.trials, protocol.max_variants),
@@ -120,7 +126,7 @@ def _evaluate_scenarios(args, runs, protocol, on_env=None) -> dict[str, str]:
             parts.append(run_scenario(run, name, protocol, on_env=on_env))
             print(f"[evaluate] {run.label} ({run.kind}) on scenario {name}: {time.time() - t1:.1f} s")
     name = args.name or time.strftime("%Y-%m-%d_%H-%M-%S")
-    meta = {"name": name, "policies": ", ".join(f"{r.label} ({r.kind}: {r.checkpoint})" for r in runs),
+    meta = {"name": name, "policies": ", ".join(f"{r.label} ({r.kind}: {_shown(r.checkpoint)})" for r in runs),
             "scenarios": ", ".join(f"{s} ({SCENARIOS[s].description})" for s in args.scenarios),
             "protocol": "real-world: success = >= 80 % of the course length before a reset",
             "trials per scenario": protocol.trials, "segments per course (1 m each)": protocol.num_blocks,

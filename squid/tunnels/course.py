@@ -43,6 +43,9 @@ class CourseOptions:
     # Triangle edge per unit of the paper's l: sqrt(3) reads l as centroid-to-vertex (profiles.py
     # says why); 1.0 reads l literally as the edge (then no triangle admits the Go2 envelope).
     triangle_edge_per_l: float = TRIANGLE_EDGE_PER_L
+    # Band (evaluation) courses: entry and lead-in at the class's easiest cross-section, blending into the
+    # first band block (difficulty.approach_profile says why); False starts inside block 1's cross-section.
+    band_approach: bool = True
 
     def check(self) -> "CourseOptions":
         """Return self, or raise ValueError naming the first field outside its allowed range."""
@@ -168,15 +171,17 @@ def make_course(
     if not isinstance(seed, (int, np.integer)) or seed < 0:
         raise ValueError(f"seed={seed!r} must be an integer >= 0")
     rng = np.random.default_rng([int(seed), TUNNEL_CLASSES.index(tunnel_class)])
+    approach = None
     if band is not None:
         profiles = dif.sample_band_profiles(tunnel_class, band, num_blocks, rng, opt.triangle_edge_per_l)
+        approach = dif.approach_profile(profiles[0]) if opt.band_approach else None
     else:
         top = dif.DIFFICULTY_MAX[tunnel_class] if difficulty is None else dif.check_difficulty(tunnel_class, difficulty)
         profiles = [dif.profile_from_difficulty(tunnel_class, d, rng, opt.triangle_edge_per_l)
                     for d in block_difficulties(top, num_blocks, rng)]
     pitches = np.deg2rad(rng.uniform(-opt.slope_max_deg, opt.slope_max_deg, size=num_blocks))
     turns = np.deg2rad(rng.uniform(-opt.turn_max_deg, opt.turn_max_deg, size=max(num_blocks - 1, 0)))
-    return _assemble(tunnel_class, profiles, pitches, turns, opt, seed, band, difficulty)
+    return _assemble(tunnel_class, profiles, pitches, turns, opt, seed, band, difficulty, approach=approach)
 
 
 def make_fixed_course(
@@ -243,21 +248,27 @@ def _fixed_angles(name: str, values, count: int, limit: float) -> np.ndarray:
     return np.deg2rad(values)
 
 
-def _sections(profiles, pitches, turns, opt, joined: bool = False):
-    """Return the course sections as (kind, length, segments, pitch0, pitch1, turn, k0, k1)."""
-    n = len(profiles)
+def _sections(profiles, pitches, turns, opt, joined: bool = False, approach: bool = False):
+    """Return the course sections as (kind, length, segments, pitch0, pitch1, turn, k0, k1).
+
+    k0, k1 index the profiles the section blends between. With ``approach`` profile 0 is the approach
+    cross-section (entry and the start of the lead-in) and block k uses profile k + 1.
+    """
+    o = int(approach)
+    n = len(profiles) - o
     if joined:  # modular segments end to end (one cross-section, level, straight): no passages
         out = [("entry", opt.entry_length, 1, 0.0, 0.0, 0.0, 0, 0)]
         out += [("block", opt.block_length, 1, 0.0, 0.0, 0.0, k, k) for k in range(n)]
         return out + [("exit", opt.entry_length, 1, 0.0, 0.0, 0.0, n - 1, n - 1)]
     out = [("entry", opt.entry_length, 1, 0.0, 0.0, 0.0, 0, 0),
-           ("lead_in", opt.lead_length, opt.passage_segments, 0.0, pitches[0], 0.0, 0, 0)]
+           ("lead_in", opt.lead_length, opt.passage_segments, 0.0, pitches[0], 0.0, 0, o)]
     for k in range(n):
-        out.append(("block", opt.block_length, 1, pitches[k], pitches[k], 0.0, k, k))
+        out.append(("block", opt.block_length, 1, pitches[k], pitches[k], 0.0, k + o, k + o))
         if k + 1 < n:
-            out.append(("passage", opt.passage_length, opt.passage_segments, pitches[k], pitches[k + 1], turns[k], k, k + 1))
-    out.append(("lead_out", opt.lead_length, opt.passage_segments, pitches[-1], 0.0, 0.0, n - 1, n - 1))
-    out.append(("exit", opt.entry_length, 1, 0.0, 0.0, 0.0, n - 1, n - 1))
+            out.append(("passage", opt.passage_length, opt.passage_segments, pitches[k], pitches[k + 1], turns[k],
+                        k + o, k + 1 + o))
+    out.append(("lead_out", opt.lead_length, opt.passage_segments, pitches[-1], 0.0, 0.0, n - 1 + o, n - 1 + o))
+    out.append(("exit", opt.entry_length, 1, 0.0, 0.0, 0.0, n - 1 + o, n - 1 + o))
     return out
 
 
@@ -279,13 +290,17 @@ def _wrap(a):
     return (a + math.pi) % (2 * math.pi) - math.pi
 
 
-def _assemble(tunnel_class, profiles, pitches, turns, opt, seed, band, difficulty, joined=False) -> Course:
+def _assemble(tunnel_class, profiles, pitches, turns, opt, seed, band, difficulty, joined=False,
+              approach: Profile | None = None) -> Course:
+    blocks = profiles
+    o = int(approach is not None)
+    profiles = ([approach] if o else []) + list(blocks)  # ring profiles; blocks are profiles[o:]
     angles = ring_angles(profiles, opt.base_angles)
     directions = np.stack([np.cos(angles), np.sin(angles)], axis=1)
     centers = np.array([p.center() for p in profiles])  # (n, 2)
     radii = np.array([p.radial(angles) for p in profiles])  # (n, K)
     block_d = np.array([dif.difficulty_of(p) for p in profiles])
-    sections = _sections(profiles, pitches, turns, opt, joined)
+    sections = _sections(profiles, pitches, turns, opt, joined, approach=bool(o))
     # Rings: the first ring of every section is the last ring of the one before.
     s_list, blend, k0s, k1s, kinds, sec_ids = [0.0], [0.0], [0], [0], [], [0]
     s0 = 0.0
@@ -314,13 +329,13 @@ def _assemble(tunnel_class, profiles, pitches, turns, opt, seed, band, difficult
     labels = Labels(
         class_index=np.full(len(s), TUNNEL_CLASSES.index(tunnel_class), dtype=np.int64),
         difficulty=(1 - blend) * block_d[k0s] + blend * block_d[k1s],
-        block_index=np.where(is_block, k0s, -1),
+        block_index=np.where(is_block, k0s - o, -1),
     )
     params = []
-    for k, p in enumerate(profiles):
-        sec = next(i for i, sc in enumerate(sections) if sc[0] == "block" and sc[6] == k)
-        params.append({"block": k, "tunnel_class": tunnel_class, **p.params(), "difficulty": float(block_d[k]),
-                       "band": dif.band_of(tunnel_class, block_d[k]), "slope_deg": float(np.degrees(pitches[k])),
+    for k, p in enumerate(blocks):
+        sec = next(i for i, sc in enumerate(sections) if sc[0] == "block" and sc[6] == k + o)
+        params.append({"block": k, "tunnel_class": tunnel_class, **p.params(), "difficulty": float(block_d[k + o]),
+                       "band": dif.band_of(tunnel_class, block_d[k + o]), "slope_deg": float(np.degrees(pitches[k])),
                        "turn_after_deg": float(np.degrees(turns[k])) if k < len(turns) else 0.0,
                        "s_start": float(starts[sec]), "s_end": float(starts[sec + 1])})
     return Course(
@@ -328,7 +343,7 @@ def _assemble(tunnel_class, profiles, pitches, turns, opt, seed, band, difficult
         difficulty=None if difficulty is None else float(difficulty), params=params,
         mesh=build_mesh(rings), pieces=build_pieces(rings, opt.wall_thickness), centerline=centerline,
         labels=labels, floor_height=rings[:, i_down, 2].copy(), ceiling_height=rings[:, i_up, 2].copy(),
-        rings=rings, profiles=list(profiles),
+        rings=rings, profiles=list(blocks),
     )
 
 

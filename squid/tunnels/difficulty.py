@@ -14,6 +14,7 @@ geometry in the edge, and every triangle block records both.
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import numpy as np
 
@@ -128,6 +129,22 @@ def profile_from_difficulty(
     if tunnel_class == "half_circle":
         return HalfCircleProfile(radius=HALF_CIRCLE_RADIUS_0 - HALF_CIRCLE_RADIUS_SLOPE * d, z_normal=_flip(rng))
     return GapProfile(gap_width=GAP_WIDTH_0 + GAP_WIDTH_SLOPE * d, shelf_angle_deg=SHELF_ANGLE_0 + SHELF_ANGLE_SLOPE * d)
+
+
+def approach_profile(first: Profile) -> Profile:
+    """Return the class's easiest cross-section (difficulty 0) with ``first``'s rotation or flip.
+
+    Evaluation courses (every block in one Table II band) start with it, so a trial begins the way a
+    training course and a real robot do: standing at the mouth of an easy section, then walking into the
+    band's first block, instead of being spawned inside a section its standing pose may not fit.
+    """
+    if first.tunnel_class == "triangle":
+        return TriangleProfile(l=TRIANGLE_L_0, edge_per_l=first.edge_per_l, rotation_deg=first.rotation_deg)
+    if first.tunnel_class == "circle":
+        return replace(first, radius=CIRCLE_RADIUS_0)
+    if first.tunnel_class == "half_circle":
+        return replace(first, radius=HALF_CIRCLE_RADIUS_0)
+    return replace(first, gap_width=GAP_WIDTH_0, shelf_angle_deg=SHELF_ANGLE_0)
 
 
 def difficulty_of(profile: Profile) -> float:

@@ -105,3 +105,35 @@ def test_profiles_are_closed_ccw_and_star_shaped(profile):
     # The floor below the axis is at v = 0 (gap: the trench bottom, 0.2 m under the shelves' edges).
     floor = profile.center()[1] - profile.radial(np.array([-math.pi / 2]))[0]
     assert floor == pytest.approx(-0.2 if isinstance(profile, GapProfile) else 0.0, abs=1e-12)
+
+
+@pytest.mark.parametrize("band", ("medium", "high"))
+def test_band_course_enters_through_the_easiest_circle(courses, rays, band):
+    """A band course's entry is the difficulty-0 circle (r 0.24 m); its blocks stay the band's (seeded)."""
+    from squid.tunnels import CourseOptions, make_course
+
+    course = courses["circle", band]
+    cast, _ = rays
+    point, _ = course.centerline.sample(0.25)  # middle of the 0.5 m entry passage
+    lat, up = course.centerline.lateral[0], course.centerline.up[0]
+    angles = np.linspace(0, 2 * math.pi, 60, endpoint=False)
+    origin = point[0] + 0.24 * up
+    hits, _ = cast(course.mesh, np.repeat(origin[None], len(angles), 0),
+                   np.cos(angles)[:, None] * lat + np.sin(angles)[:, None] * up)
+    np.testing.assert_allclose(np.linalg.norm(hits - origin, axis=1), 0.24, rtol=0.01)
+    inside = make_course("circle", band=band, seed=3, options=CourseOptions(band_approach=False))
+    assert [b["radius"] for b in inside.params] == [b["radius"] for b in course.params]
+    assert inside.params[0]["radius"] < 0.22
+    np.testing.assert_array_equal(inside.labels.block_index, course.labels.block_index)
+
+
+@pytest.mark.parametrize("cls", ("triangle", "circle", "half_circle", "gap"))
+def test_approach_profile_is_difficulty_zero_with_the_first_blocks_orientation(cls):
+    from squid.tunnels.difficulty import approach_profile, difficulty_of, sample_band_profiles
+
+    first = sample_band_profiles(cls, "high", 1, np.random.default_rng(4))[0]
+    a = approach_profile(first)
+    assert a.tunnel_class == cls and difficulty_of(a) == 0.0 and difficulty_of(first) > 0.0
+    for key in ("rotation_deg", "z_normal", "shelf_width", "trench_depth", "ceiling"):
+        if key in first.params():
+            assert a.params()[key] == first.params()[key], key
