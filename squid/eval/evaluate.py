@@ -104,7 +104,7 @@ def evaluate(args, on_env=None) -> dict[str, str]:
             print(f"[evaluate] {run.label} ({run.kind}) on {cls}: {time.time() - t1:.1f} s")
     name = args.name or time.strftime("%Y-%m-%d_%H-%M-%S")
     meta = {"name": name, "policies": ", ".join(f"{r.label} ({r.kind}: {_shown(r.checkpoint)})" for r in runs),
-            "ablations": ", ".join(f"{r.label} ({r.kind}: {r.checkpoint})" for r in ablations) or "none",
+            "ablations": ", ".join(f"{r.label} ({r.kind}: {_shown(r.checkpoint)})" for r in ablations) or "none",
             "classes": ", ".join(protocol.classes), "bands": ", ".join(protocol.bands),
             "trials per cell": protocol.trials, "course variants per band": min(protocol.trials, protocol.max_variants),
             "blocks per course": protocol.num_blocks, "seed": protocol.seed, **_run_meta(protocol, t0)}
