@@ -14,9 +14,9 @@ for tn in $tasks; do
   task=${tn%%:*}; n=${tn##*:}
   flags=""
   if [ "${RESUME:-0}" = 1 ] && [ -n "$(latest_run $task)" ]; then flags="--resume --load_run $(basename $(latest_run $task))"; fi
-  # the hard limit keeps the call inside the lease's 600 s when a cold build runs long; every 50 iterations
-  # a checkpoint is saved, so a killed run still brings something back
-  timeout -s INT ${HARD_LIMIT:-$((budget + 200))} python3 squid/scripts/train.py --task=$task --num_envs $n \
+  # the hard limit (default: budget + 200 s, at most 570 s) keeps the call inside the 600 s a call may run when a
+  # cold build runs long; a checkpoint every 50 iterations means a killed run still brings something back
+  timeout -s INT ${HARD_LIMIT:-$(( budget + 200 < 570 ? budget + 200 : 570 ))} python3 squid/scripts/train.py --task=$task --num_envs $n \
     --device ${DEVICE:-cuda:0} --max_iterations 20000 --max_time $budget train.runner.save_interval=50 $flags > "$SQUID_LOGS_DIR/train_${task}_$(date +%H%M%S).log" 2>&1 &
 done
 wait
