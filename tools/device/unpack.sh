@@ -4,9 +4,12 @@
 # next call can carry `logs` and resume on a fresh machine. Usage: bash tools/device/unpack.sh FILES_AT
 set -eu
 src=$1
-for t in "$src"/*_runs.tgz; do [ -f "$t" ] && tar -C logs --skip-old-files -xzf "$t" --exclude='./train_*.log' --exclude='./distill.log' --exclude='./eval_*.log'; done
 mkdir -p logs/device_logs
-for t in "$src"/*_runs.tgz; do [ -f "$t" ] && tar -C logs/device_logs -xzf "$t" --wildcards './*.log' 2>/dev/null || true; done
+for t in "$src"/*_runs.tgz; do  # run folders into logs/, the top-level train/distill/eval logs into logs/device_logs/
+  [ -f "$t" ] || continue
+  tar -C logs --skip-old-files -xzf "$t" --exclude='./*.log'
+  tar -C logs/device_logs -xzf "$t" --wildcards './*.log' 2>/dev/null || true
+done
 for f in "$src"/*__*__model_*.pt; do
   [ -f "$f" ] || continue
   b=$(basename "$f"); exp=${b%%__*}; rest=${b#*__}; run=${rest%%__*}; ck=${rest#*__}
