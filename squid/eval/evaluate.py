@@ -84,7 +84,6 @@ def evaluate(args, on_env=None) -> dict[str, str]:
     """Run every policy on every class x band as ``args`` say, write the report, and return its paths."""
     from squid.eval.policies import load_policy_run
     from squid.eval.protocol import Protocol, run_class
-    from squid.eval.report import concat, write_report
 
     runs = [load_policy_run(p, args.checkpoint) for p in args.policies]
     ablations = [load_policy_run(p, args.checkpoint) for p in args.ablations]
@@ -97,21 +96,31 @@ def evaluate(args, on_env=None) -> dict[str, str]:
     if getattr(args, "scenarios", None):
         return _evaluate_scenarios(args, runs + ablations, protocol, on_env)
     t0, parts = time.time(), []
-    for run in runs + ablations:
-        for cls in protocol.classes:
-            t1 = time.time()
-            parts.append(run_class(run, cls, protocol, on_env=on_env))
-            print(f"[evaluate] {run.label} ({run.kind}) on {cls}: {time.time() - t1:.1f} s")
     name = args.name or time.strftime("%Y-%m-%d_%H-%M-%S")
+    jobs = [(run, cls) for run in runs + ablations for cls in protocol.classes]
+    for i, (run, cls) in enumerate(jobs, start=1):
+        t1 = time.time()
+        parts.append(run_class(run, cls, protocol, on_env=on_env))
+        print(f"[evaluate] {run.label} ({run.kind}) on {cls}: {time.time() - t1:.1f} s")
+        # the report is rewritten after every policy-class run, so a run killed by a time limit or a lost
+        # machine keeps what it finished (the "runs done" line says how much; merge reads partial folders)
+        paths = _write(args, name, runs, ablations, protocol, parts, t0, f"{i} of {len(jobs)}")
+    for k, v in paths.items():
+        print(f"[evaluate] {k}: {v}")
+    return paths
+
+
+def _write(args, name, runs, ablations, protocol, parts, t0, done: str) -> dict[str, str]:
+    """Write the report of the policy-class runs finished so far; return its paths."""
+    from squid.eval.report import concat, write_report
+
     meta = {"name": name, "policies": ", ".join(f"{r.label} ({r.kind}: {_shown(r.checkpoint)})" for r in runs),
             "ablations": ", ".join(f"{r.label} ({r.kind}: {_shown(r.checkpoint)})" for r in ablations) or "none",
             "classes": ", ".join(protocol.classes), "bands": ", ".join(protocol.bands),
             "trials per cell": protocol.trials, "course variants per band": min(protocol.trials, protocol.max_variants),
-            "blocks per course": protocol.num_blocks, "seed": protocol.seed, **_run_meta(protocol, t0)}
-    paths = write_report(os.path.join(args.out_root, name), concat(parts), meta, [r.label for r in ablations], args.seed)
-    for k, v in paths.items():
-        print(f"[evaluate] {k}: {v}")
-    return paths
+            "blocks per course": protocol.num_blocks, "seed": protocol.seed, "runs done": done,
+            **_run_meta(protocol, t0)}
+    return write_report(os.path.join(args.out_root, name), concat(parts), meta, [r.label for r in ablations], args.seed)
 
 
 def _evaluate_scenarios(args, runs, protocol, on_env=None) -> dict[str, str]:

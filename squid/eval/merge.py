@@ -66,7 +66,8 @@ def read_meta(path: str) -> dict[str, str]:
 def _merged_meta(folders: list[str], trials: dict[str, np.ndarray], name: str) -> dict:
     """Keep the meta lines every source agrees on; recompute classes, bands, trials per cell and wall time."""
     metas = [read_meta(os.path.join(f, "results.md")) for f in folders]
-    common = {k: v for k, v in metas[0].items() if k != "name" and all(m.get(k) == v for m in metas[1:])}
+    common = {k: v for k, v in metas[0].items()
+              if k not in ("name", "runs done") and all(m.get(k) == v for m in metas[1:])}
     cells = {}
     for key in zip(*(trials[k] for k in STR_FIELDS)):
         cells[key] = cells.get(key, 0) + 1
@@ -75,6 +76,9 @@ def _merged_meta(folders: list[str], trials: dict[str, np.ndarray], name: str) -
             "classes": ", ".join(dict.fromkeys(trials["tunnel_class"])),
             "bands": ", ".join(dict.fromkeys(trials["band"])),
             "trials per cell": n[0] if len(n) == 1 else f"{n[0]}-{n[-1]}"}
+    if any("runs done" in m for m in metas):  # sources cut short by a time limit say how far they got
+        meta["runs done"] = ", ".join(f"{os.path.basename(os.path.normpath(f))}: {m.get('runs done', '?')}"
+                                      for f, m in zip(folders, metas))
     meta.setdefault("policies", ", ".join(dict.fromkeys(trials["policy"])))
     try:
         meta["wall time [s]"] = round(sum(float(m["wall time [s]"]) for m in metas), 1)

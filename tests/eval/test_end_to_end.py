@@ -62,3 +62,23 @@ def test_tiny_evaluation_end_to_end(tiny_run, tmp_path):
     assert 0.0 <= float(row["success_lo"]) <= float(row["success"]) <= float(row["success_hi"]) <= 1.0
     assert np.isfinite(float(row["energy_per_m"]))
     assert "| tiny | circle | low | 2 |" in (out / "results.md").read_text()
+
+
+def test_report_survives_a_crash_in_a_later_run(tiny_run, tmp_path):
+    """A run cut short (time limit, lost machine) keeps the report of the policy-class runs it finished."""
+    calls = []
+
+    def on_env(env, actor):
+        calls.append(1)
+        if len(calls) == 2:
+            raise RuntimeError("machine taken back")
+
+    argv = ["--policies", f"first={tiny_run}", f"second={tiny_run}", "--classes", "circle", "--bands", "low",
+            "--trials", "1", "--max_steps", "20", "--name", "cut", "--out_root", str(tmp_path),
+            "env.env.episode_length_s=0.2"]
+    with pytest.raises(RuntimeError, match="taken back"):
+        evaluate(parse_args(argv), on_env=on_env)
+    out = tmp_path / "cut"
+    with open(out / "trials.csv") as f:
+        assert {t["policy"] for t in csv.DictReader(f)} == {"first"}
+    assert "- runs done: 1 of 2" in (out / "results.md").read_text()

@@ -79,3 +79,12 @@ def test_folder_without_trials_is_refused(tmp_path, folders):
     with pytest.raises(ValueError, match="empty: no trials.csv"):
         merge(folders + [str(tmp_path / "empty")], str(tmp_path / "merged"))
     assert not (tmp_path / "merged").exists()
+
+
+def test_merge_says_how_far_cut_short_sources_got(tmp_path):
+    out = []
+    for cls, done in (("circle", "2 of 2"), ("gap", "1 of 2")):
+        write_report(str(tmp_path / cls), _trials(cls), {"name": cls, "runs done": done}, seed=3)
+        out.append(str(tmp_path / cls))
+    meta = read_meta(merge(out, str(tmp_path / "merged"))["markdown"])
+    assert meta["runs done"] == "circle: 2 of 2, gap: 1 of 2"

@@ -3,6 +3,8 @@
 # HP (go2_posture through the planner) are evaluated, one process per tunnel class; then evaluate the
 # student the same way. Results of the per-class processes merge on the CPU (evaluate.py --merge).
 # Brings back the student's checkpoint and one tarball of results, configs, events and logs.
+# EXPERTS=0 skips the experts' and HP's evaluation, STUDENT=0 the student's; DISTILL_LIMIT (default budget +
+# 200 s, at most 560 s) stops a distillation whose env build runs long, with a checkpoint every 25 iterations.
 set -u
 source tools/device/common.sh
 budget=${1:-240}  # 0: evaluate only
@@ -10,18 +12,20 @@ name=${NAME:-gpu_$(date +%Y-%m-%d)}
 classes="circle triangle half_circle gap"
 mkdir -p /tmp/results
 teachers="$(latest_run squid_circle) $(latest_run squid_triangle) $(latest_run squid_half_circle) $(latest_run squid_gap)"
-[ "$budget" -gt 0 ] && python3 squid/scripts/distill.py --teachers $teachers --num_envs ${DISTILL_ENVS:-4096} --device ${DEVICE:-cuda:0} \
-  --max_iterations 20000 --max_time $budget train.runner.save_interval=100000 > "$SQUID_LOGS_DIR/distill.log" 2>&1 &
+limit=${DISTILL_LIMIT:-$(( budget + 200 < 560 ? budget + 200 : 560 ))}
+[ "$budget" -gt 0 ] && timeout -s INT $limit python3 squid/scripts/distill.py --teachers $teachers --num_envs ${DISTILL_ENVS:-4096} --device ${DEVICE:-cuda:0} \
+  --max_iterations 20000 --max_time $budget train.runner.save_interval=25 > "$SQUID_LOGS_DIR/distill.log" 2>&1 &
 policies="circle=$(latest_run squid_circle) triangle=$(latest_run squid_triangle) half_circle=$(latest_run squid_half_circle)"
 policies="$policies gap=$(latest_run squid_gap) hp=hp:$(latest_run go2_posture)"
 for c in $classes; do
+  [ "${EXPERTS:-1}" = 1 ] || break
   timeout ${EVAL_TIMEOUT:-3000} python3 squid/scripts/evaluate.py --policies $policies --classes $c --trials ${TRIALS:-50} ${EVAL_FLAGS:-} --device ${DEVICE:-cuda:0} \
     --name ${name}_experts_$c --out_root /tmp/results > "$SQUID_LOGS_DIR/eval_experts_$c.log" 2>&1 &
 done
 wait
 grep -E "Learning iteration|time budget|exported|Error|error" "$SQUID_LOGS_DIR/distill.log" | tail -3
-tail -n 2 "$SQUID_LOGS_DIR"/eval_experts_*.log
-if [ -n "$(latest_run squid_student)" ]; then
+[ "${EXPERTS:-1}" = 1 ] && tail -n 2 "$SQUID_LOGS_DIR"/eval_experts_*.log
+if [ "${STUDENT:-1}" = 1 ] && [ -n "$(latest_run squid_student)" ]; then
   for c in $classes; do
     timeout ${EVAL_TIMEOUT:-3000} python3 squid/scripts/evaluate.py --policies student=$(latest_run squid_student) --classes $c --trials ${TRIALS:-50} \
       ${EVAL_FLAGS:-} --device ${DEVICE:-cuda:0} --name ${name}_student_$c --out_root /tmp/results > "$SQUID_LOGS_DIR/eval_student_$c.log" 2>&1 &
