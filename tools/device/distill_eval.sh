@@ -25,9 +25,12 @@ done
 wait
 grep -E "Learning iteration|time budget|exported|Error|error" "$SQUID_LOGS_DIR/distill.log" | tail -3
 [ "${EXPERTS:-1}" = 1 ] && tail -n 2 "$SQUID_LOGS_DIR"/eval_experts_*.log
+# then the learned policies that see every class: the student and, once trained (train.sh TASKS=squid_vrl:N), V-RL
+learned="student=$(latest_run squid_student)"
+[ -n "$(latest_run squid_vrl)" ] && learned="$learned vrl=$(latest_run squid_vrl)"
 if [ "${STUDENT:-1}" = 1 ] && [ -n "$(latest_run squid_student)" ]; then
   for c in $classes; do
-    timeout ${EVAL_TIMEOUT:-3000} python3 squid/scripts/evaluate.py --policies student=$(latest_run squid_student) --classes $c --trials ${TRIALS:-50} \
+    timeout ${EVAL_TIMEOUT:-3000} python3 squid/scripts/evaluate.py --policies $learned --classes $c --trials ${TRIALS:-50} \
       ${EVAL_FLAGS:-} --device ${DEVICE:-cuda:0} --name ${name}_student_$c --out_root /tmp/results > "$SQUID_LOGS_DIR/eval_student_$c.log" 2>&1 &
   done
   wait
