@@ -21,6 +21,6 @@ for tn in $tasks; do
 done
 wait
 for f in "$SQUID_LOGS_DIR"/train_*.log; do echo "== $f"; grep -E "Learning iteration|time budget|Error|error" "$f" | tail -2; done
-bring_back train squid_circle squid_triangle squid_half_circle squid_gap go2_posture
+bring_back train $(for tn in $tasks; do echo ${tn%%:*}; done)
 save_kernel_cache
 ls -la "$OUT"
