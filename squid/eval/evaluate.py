@@ -65,8 +65,15 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
 
 
 def _shown(path: str) -> str:
-    """Return ``path`` relative to the working directory when it lies below it (reports travel with the repo)."""
-    rel = os.path.relpath(os.path.abspath(path))
+    """Return ``path`` as the repo names it: ``logs/<experiment>/<run>/...`` below the logs root (which
+    SQUID_LOGS_DIR may move, as on the GPU machine), else relative to the working directory when below it."""
+    from squid import logs_dir
+
+    path = os.path.abspath(path)
+    in_logs = os.path.relpath(path, logs_dir())
+    if not in_logs.startswith(".."):
+        return os.path.join("logs", in_logs)
+    rel = os.path.relpath(path)
     return path if rel.startswith("..") else rel
 
 

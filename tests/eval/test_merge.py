@@ -88,3 +88,11 @@ def test_merge_says_how_far_cut_short_sources_got(tmp_path):
         out.append(str(tmp_path / cls))
     meta = read_meta(merge(out, str(tmp_path / "merged"))["markdown"])
     assert meta["runs done"] == "circle: 2 of 2, gap: 1 of 2"
+
+
+def test_checkpoints_are_shown_as_the_repo_names_them(tmp_path, monkeypatch):
+    from squid.eval.evaluate import _shown
+
+    monkeypatch.setenv("SQUID_LOGS_DIR", str(tmp_path / "squid_logs"))  # the GPU machine's logs root
+    assert _shown(str(tmp_path / "squid_logs" / "squid_gap" / "r" / "model_3.pt")) == "logs/squid_gap/r/model_3.pt"
+    assert _shown(str(tmp_path / "elsewhere.pt")) == str(tmp_path / "elsewhere.pt")
