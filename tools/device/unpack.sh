@@ -6,8 +6,9 @@ set -eu
 src=$1
 mkdir -p logs/device_logs
 for t in "$src"/*_runs.tgz; do  # run folders into logs/, the top-level train/distill/eval logs into logs/device_logs/
+  # two tarballs of one call may hold one run at two moments: the newer file wins (--keep-newer-files)
   [ -f "$t" ] || continue
-  tar -C logs --skip-old-files -xzf "$t" --exclude='./*.log'
+  tar -C logs --keep-newer-files --warning=no-ignore-newer -xzf "$t" --exclude='./*.log'
   tar -C logs/device_logs -xzf "$t" --wildcards './*.log' 2>/dev/null || true
 done
 for f in "$src"/*__*__model_*.pt; do
