@@ -57,6 +57,7 @@ def bench(task: str, num_envs: int, device: str, steps: int, ppo_iterations: int
         "task": task + (" " + " ".join(overrides) if overrides else ""), "num_envs": num_envs, "device": device, "build_s": build_s,
         "env_steps_per_s": num_envs / step_s, "physics_steps_per_s": num_envs * env.cfg.control.decimation / step_s,
         "ppo_iteration_s": it_s, "ppo_env_steps_per_s": num_envs * n_steps / it_s,
+        "broad_phase": env.scene.broad_phase,
     }
 
 
@@ -72,13 +73,13 @@ def main() -> None:
     a = p.parse_args()
     card = torch.cuda.get_device_name(0) if a.device.startswith("cuda") else f"CPU ({os.cpu_count()} cores)"
     label = a.task + (" " + " ".join(a.overrides) if a.overrides else "")
-    header = (f"\n{label} on {card}, torch {torch.__version__}\n\n"
+    header = (f"\n{label} on {card}, torch {torch.__version__}, broad phase {{broad_phase}}\n\n"
               "| envs | env-steps/s | physics steps/s | PPO iteration [s] | PPO env-steps/s (collect+learn) | build [s] |\n"
               "|---:|---:|---:|---:|---:|---:|")
     for i, n in enumerate(a.num_envs):  # each row as soon as it is measured: a cut-off run keeps its rows
         r = bench(a.task, n, a.device, a.steps, a.ppo_iterations, a.overrides)
         if i == 0:
-            print(header, flush=True)
+            print(header.format(broad_phase=r["broad_phase"]), flush=True)
         print(f"| {r['num_envs']} | {r['env_steps_per_s']:,.0f} | {r['physics_steps_per_s']:,.0f} | "
               f"{r['ppo_iteration_s']:.3f} | {r['ppo_env_steps_per_s']:,.0f} | {r['build_s']:.1f} |", flush=True)
 

@@ -147,6 +147,11 @@ class LeggedRobotCfg(BaseConfig):
         njmax = 256  # constraint rows per world
         rigid_contacts_per_world = 256  # Newton collision-pipeline contact slots per world
         shape_pairs_per_world = 2048  # broad-phase candidate pairs per world (robot shapes x nearby statics)
+        # Newton broad phase: "explicit" (AABB test of the pairs the collision filters allow, listed once at build
+        # time: no sort), "sap" (sort and sweep per world), "nxn", or "auto": explicit while the filters leave at
+        # most explicit_pairs_per_world_max pairs per world (the collision window: ~7k), else sap (a shared grid)
+        broad_phase = "auto"
+        explicit_pairs_per_world_max = 16384
         overflow_check_interval = 50  # [policy steps] how often the overflow flag is read on the host
         contact_gap = 0.01  # [m] robot shapes generate contacts within this distance (Newton default 0.1)
         ground_plane = True  # an infinite plane at z = 0 (tunnel tasks bring their own floors)

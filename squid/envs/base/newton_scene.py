@@ -63,6 +63,26 @@ def _per_joint(values: dict, joint_names: list[str], what: str, default: float |
     return np.asarray(out, dtype=np.float32)
 
 
+BROAD_PHASES = ("auto", "explicit", "sap", "nxn")
+
+
+def choose_broad_phase(sim_cfg, pair_count: int, num_envs: int) -> str:
+    """Return Newton's broad-phase mode for ``sim.broad_phase``; "auto" picks "explicit" when few pairs exist.
+
+    "explicit" tests the AABBs of the shape pairs the collision filters allow (``pair_count``, listed once at
+    build time) and needs no per-step sort; with the per-world collision window that is ~7k pairs per world
+    and cheaper than sort-and-sweep ("sap", 54 % of the tunnel step's GPU time at 4096 envs, docs/PERFORMANCE.md).
+    A grid shared by every world lists every panel against every robot, so "auto" keeps "sap" there.
+    """
+    mode = str(getattr(sim_cfg, "broad_phase", "auto"))
+    if mode not in BROAD_PHASES:
+        raise ValueError(f"sim.broad_phase must be one of {', '.join(BROAD_PHASES)}, got {mode!r}")
+    if mode != "auto":
+        return mode
+    limit = int(getattr(sim_cfg, "explicit_pairs_per_world_max", 16384))
+    return "explicit" if pair_count <= limit * max(int(num_envs), 1) else "sap"
+
+
 class NewtonScene:
     """Own the Newton model, solver, collision pipeline, contact sensor and PD buffers of ``num_envs`` worlds."""
 
@@ -103,8 +123,9 @@ class NewtonScene:
         self._quiet_iteration_warnings()
         # explicit capacities: Newton's estimates scale with (robot + static shapes)^2 per world, which for a grid
         # of ~10k tunnel panels exceeds 2^31 entries; real candidates are a few hundred per world
+        self.broad_phase = choose_broad_phase(cfg.sim, self.model.shape_contact_pair_count, num_envs)
         self.pipeline = newton.CollisionPipeline(
-            self.model, broad_phase="sap",
+            self.model, broad_phase=self.broad_phase,
             rigid_contact_max=num_envs * int(cfg.sim.rigid_contacts_per_world),
             shape_pairs_max=num_envs * int(cfg.sim.shape_pairs_per_world),
         )
