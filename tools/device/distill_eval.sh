@@ -12,9 +12,11 @@ name=${NAME:-gpu_$(date +%Y-%m-%d)}
 classes="circle triangle half_circle gap"
 mkdir -p /tmp/results
 teachers="$(latest_run squid_circle) $(latest_run squid_triangle) $(latest_run squid_half_circle) $(latest_run squid_gap)"
+resume=""  # RESUME=1 continues the newest student run (its teachers come from its saved config)
+[ "${RESUME:-0}" = 1 ] && [ -n "$(latest_run squid_student)" ] && resume="--resume --load_run $(basename $(latest_run squid_student))"
 limit=${DISTILL_LIMIT:-$(( budget + 200 < 560 ? budget + 200 : 560 ))}
 [ "$budget" -gt 0 ] && timeout -s INT $limit python3 squid/scripts/distill.py --teachers $teachers --num_envs ${DISTILL_ENVS:-4096} --device ${DEVICE:-cuda:0} \
-  --max_iterations 20000 --max_time $budget train.runner.save_interval=25 > "$SQUID_LOGS_DIR/distill.log" 2>&1 &
+  --max_iterations 20000 --max_time $budget train.runner.save_interval=25 $resume > "$SQUID_LOGS_DIR/distill.log" 2>&1 &
 policies="circle=$(latest_run squid_circle) triangle=$(latest_run squid_triangle) half_circle=$(latest_run squid_half_circle)"
 policies="$policies gap=$(latest_run squid_gap) hp=hp:$(latest_run go2_posture)"
 for c in $classes; do
