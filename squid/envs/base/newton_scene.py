@@ -72,7 +72,8 @@ def choose_broad_phase(sim_cfg, pair_count: int, num_envs: int) -> str:
     "explicit" tests the AABBs of the shape pairs the collision filters allow (``pair_count``, listed once at
     build time) and needs no per-step sort; with the per-world collision window that is ~7k pairs per world
     and cheaper than sort-and-sweep ("sap", 54 % of the tunnel step's GPU time at 4096 envs, docs/PERFORMANCE.md).
-    A grid shared by every world lists every panel against every robot, so "auto" keeps "sap" there.
+    A grid shared by every world lists every panel against every robot, so "auto" keeps "sap" there. The default
+    limit (16,384 pairs per world) stays under the 20,000 at which Newton itself warns that explicit pairs are many.
     """
     mode = str(getattr(sim_cfg, "broad_phase", "auto"))
     if mode not in BROAD_PHASES:
