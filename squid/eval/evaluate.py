@@ -77,6 +77,11 @@ def _shown(path: str) -> str:
     return path if rel.startswith("..") else rel
 
 
+def _listed(runs) -> str:
+    """Return the report line naming each policy: ``label (kind: checkpoint)``, comma-separated."""
+    return ", ".join(f"{r.label} ({r.kind}: {_shown(r.checkpoint)})" for r in runs)
+
+
 def _run_meta(protocol, t0: float) -> dict:
     """Return the report lines every evaluation shares: device, card, overrides, wall time, host."""
     import torch
@@ -121,8 +126,7 @@ def _write(args, name, runs, ablations, protocol, parts, t0, done: str) -> dict[
     """Write the report of the policy-class runs finished so far; return its paths."""
     from squid.eval.report import concat, write_report
 
-    meta = {"name": name, "policies": ", ".join(f"{r.label} ({r.kind}: {_shown(r.checkpoint)})" for r in runs),
-            "ablations": ", ".join(f"{r.label} ({r.kind}: {_shown(r.checkpoint)})" for r in ablations) or "none",
+    meta = {"name": name, "policies": _listed(runs), "ablations": _listed(ablations) or "none",
             "classes": ", ".join(protocol.classes), "bands": ", ".join(protocol.bands),
             "trials per cell": protocol.trials, "course variants per band": min(protocol.trials, protocol.max_variants),
             "blocks per course": protocol.num_blocks, "seed": protocol.seed, "runs done": done,
@@ -142,7 +146,7 @@ def _evaluate_scenarios(args, runs, protocol, on_env=None) -> dict[str, str]:
             parts.append(run_scenario(run, name, protocol, on_env=on_env))
             print(f"[evaluate] {run.label} ({run.kind}) on scenario {name}: {time.time() - t1:.1f} s")
     name = args.name or time.strftime("%Y-%m-%d_%H-%M-%S")
-    meta = {"name": name, "policies": ", ".join(f"{r.label} ({r.kind}: {_shown(r.checkpoint)})" for r in runs),
+    meta = {"name": name, "policies": _listed(runs),
             "scenarios": ", ".join(f"{s} ({SCENARIOS[s].description})" for s in args.scenarios),
             "protocol": "real-world: success = >= 80 % of the course length before a reset",
             "trials per scenario": protocol.trials, "segments per course (1 m each)": protocol.num_blocks,
