@@ -6,10 +6,11 @@ set -eu
 src=$1
 mkdir -p logs/device_logs
 for t in "$src"/*_runs.tgz; do  # run folders into logs/, the top-level train/distill/eval logs into logs/device_logs/
-  # two tarballs of one call may hold one run at two moments: the newer file wins (--keep-newer-files)
+  # two tarballs of one call may hold one file at two moments: the newer copy wins (--keep-newer-files)
   [ -f "$t" ] || continue
-  tar -C logs --keep-newer-files --warning=no-ignore-newer -xzf "$t" --exclude='./*.log'
-  tar -C logs/device_logs -xzf "$t" --wildcards './*.log' 2>/dev/null || true
+  keep="--keep-newer-files --warning=no-ignore-newer"
+  tar -C logs $keep -xzf "$t" --exclude='./*.log'
+  tar -C logs/device_logs $keep -xzf "$t" --wildcards './*.log' 2>/dev/null || true
 done
 for f in "$src"/*__*__model_*.pt; do
   [ -f "$f" ] || continue
