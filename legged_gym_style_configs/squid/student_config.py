@@ -58,7 +58,8 @@ class SquidStudentCfg(BaseConfig):
     class algorithm:
         class_name = "DAgger"  # as in rsl-rl configs: play/evaluate tell student runs from PPO runs by it
         learning_rate = 5.0e-4
-        num_mini_batches = 4  # balanced mini-batches drawn from the buffer per iteration
+        num_mini_batches = 8  # balanced mini-batches drawn from the buffer per iteration (4 until 2026-12-17: each
+        # chunk was sampled about once in the 8 iterations it stays in the buffer)
         mini_batch_chunks = 256  # chunks per mini-batch (each chunk_length steps)
         gradient_length = 24  # [steps] truncated-BPTT window (one gradient step per window)
         burn_in_steps = 0  # [steps] at a chunk start that only warm the GRU up (no loss)
@@ -75,11 +76,13 @@ class SquidStudentCfg(BaseConfig):
         device = ""  # "" = the learner's device
 
     class beta:
-        schedule = "exponential"  # "constant", "linear" or "exponential"
+        schedule = "error"  # "constant", "linear", "exponential" or "error" (decays on the action error)
         initial = 1.0  # probability that the teacher's action is executed at iteration 0
         final = 0.0
         decay_iterations = 100  # linear: iterations to reach final
-        decay_rate = 0.95  # exponential: factor per iteration
+        decay_rate = 0.95  # exponential: factor per iteration; error: factor while the action error is small
+        error_threshold = 0.2  # error: mean |student - teacher| action at or below which beta decays at decay_rate
+        slow_decay_rate = 0.995  # error: factor per iteration while the action error is above the threshold
 
     class runner:
         num_steps_per_env = 24  # [steps] rollout per iteration

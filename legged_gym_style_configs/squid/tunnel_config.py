@@ -88,6 +88,7 @@ class TunnelRobotCfg(Go2FlatCfg):
             collision = -0.5  # [r_coll] per non-foot shape touching a wall or the floor
             termination = -5.0
             feet_air_time = 0.5
+            progress = 1.0  # [per m/s] new ground along the centreline (not in Table III; docs/DESIGN.md)
 
         only_positive_rewards = True
 
@@ -100,6 +101,12 @@ class TunnelRobotCfg(Go2FlatCfg):
 class TriangleCfg(TunnelRobotCfg):
     class tunnel(TunnelRobotCfg.tunnel):
         tunnel_classes = ["triangle"]
+
+    class rewards(TunnelRobotCfg.rewards):
+        # calf contacts cost no reward (they still count as collisions in the metrics): on a rotated triangle's
+        # inclined or V-shaped floor the feet-adjacent calves touch the floor at every step of a gait, and the
+        # collision term paid for standing still (docs/DESIGN.md)
+        collision_ignore = ["calf"]
 
 
 class CircleCfg(TunnelRobotCfg):

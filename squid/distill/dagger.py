@@ -125,6 +125,7 @@ class DAgger:
             s, c = self.update_batch(batch)
             sums, counts = sums + s, counts + c
         stats["behavior"] = float(sums.sum() / counts.sum().clamp(min=1))
+        self.beta_schedule.observe(stats["action_error"])
         for k, name in enumerate(TUNNEL_CLASSES):
             if counts[k] > 0:
                 stats[f"behavior/{name}"] = float(sums[k] / counts[k])
@@ -233,12 +234,15 @@ class DAgger:
         self.hidden = self.student.initial_hidden(self.num_envs, self.device)
 
     def save(self) -> dict:
-        """Return the student's and the optimiser's state (the buffer is not saved: it refills within iterations)."""
-        return {"student_state_dict": self.student.state_dict(), "optimizer_state_dict": self.optimizer.state_dict()}
+        """Return the student's, the optimiser's and beta's state (the buffer is not saved: it refills in iterations)."""
+        return {"student_state_dict": self.student.state_dict(), "optimizer_state_dict": self.optimizer.state_dict(),
+                "beta_state": self.beta_schedule.state_dict()}
 
     def load(self, saved: dict, load_optimizer: bool = True) -> None:
         """Restore the student (and optimiser) from ``save()``'s dict."""
         self.student.load_state_dict(saved["student_state_dict"])
         if load_optimizer and "optimizer_state_dict" in saved:
             self.optimizer.load_state_dict(saved["optimizer_state_dict"])
+        if "beta_state" in saved:  # checkpoints before the "error" schedule have none: it starts at initial
+            self.beta_schedule.load_state_dict(saved["beta_state"])
         self.reset_hidden()

@@ -25,3 +25,25 @@ def test_constant_and_bad_arguments():
         BetaSchedule("cosine")
     with pytest.raises(ValueError, match="initial"):
         BetaSchedule("linear", initial=1.5)
+
+
+def test_error_schedule_decays_only_while_the_action_error_is_small():
+    beta = BetaSchedule("error", initial=1.0, final=0.1, decay_rate=0.5, error_threshold=0.2, slow_decay_rate=0.9)
+    assert beta(0) == 1.0 and beta(500) == 1.0  # the iteration count alone moves nothing
+    beta.observe(0.35)  # above the threshold: the slow rate
+    assert beta(1) == pytest.approx(0.9)
+    beta.observe(0.2)  # at the threshold: the fast rate
+    assert beta(2) == pytest.approx(0.45)
+    for _ in range(10):
+        beta.observe(0.01)
+    assert beta(3) == pytest.approx(0.1)  # never below final
+    restored = BetaSchedule("error", initial=1.0, final=0.1)
+    restored.load_state_dict(beta.state_dict())
+    assert restored(0) == pytest.approx(0.1)
+
+
+def test_error_schedule_bad_arguments():
+    with pytest.raises(ValueError, match="slow_decay_rate"):
+        BetaSchedule("error", slow_decay_rate=1.5)
+    with pytest.raises(ValueError, match="error_threshold"):
+        BetaSchedule("error", error_threshold=0.0)

@@ -118,3 +118,27 @@ def test_depth_augmentation_switch_noises_the_student_depth_only(logs):
     torch.testing.assert_close(proprio, obs["student"])
     assert depth.shape == obs["depth"].shape and not torch.equal(depth, obs["depth"])
     assert make_alg(logs)[0].depth_augmentation is None  # off by default: TunnelRobot augments itself
+
+
+def test_error_beta_decays_on_the_rollout_error_and_survives_save_load(logs):
+    """Under the "error" schedule update() feeds the rollout's action error to beta, and save/load keeps beta."""
+    cfg = small_cfg()
+    cfg.beta.schedule, cfg.beta.initial, cfg.beta.final = "error", 1.0, 0.0
+    cfg.beta.decay_rate, cfg.beta.slow_decay_rate = 0.5, 0.9
+    cfg.beta.error_threshold = 1.0e6  # every error is small: the fast rate
+    alg, env = make_alg(logs, cfg)
+    alg.set_iteration(0)
+    rollout(alg, env)
+    alg.update()
+    alg.set_iteration(1)
+    assert alg.beta == pytest.approx(0.5)
+    cfg.beta.error_threshold = 1.0e-9  # every error is large: the slow rate
+    fresh, _ = make_alg(logs, cfg)
+    assert fresh.beta == 1.0
+    fresh.load(alg.save())
+    fresh.set_iteration(2)
+    assert fresh.beta == pytest.approx(0.5)
+    rollout(fresh, env)
+    fresh.update()
+    fresh.set_iteration(3)
+    assert fresh.beta == pytest.approx(0.45)

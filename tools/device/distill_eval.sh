@@ -39,6 +39,7 @@ if [ "${STUDENT:-1}" = 1 ] && [ -n "$(latest_run squid_student)" ]; then
   tail -n 2 "$SQUID_LOGS_DIR"/eval_student_*.log
 fi
 cp "$SQUID_LOGS_DIR"/eval_*.log /tmp/results/ 2>/dev/null
-tar -C /tmp -czf "$OUT/results.tgz" results
+# a distillation-only call (EXPERTS=0 STUDENT=0) brings back no results tarball: a call returns at most 8 files
+[ -n "$(ls -A /tmp/results 2>/dev/null)" ] && tar -C /tmp -czf "$OUT/results.tgz" results
 [ "$budget" -gt 0 ] && bring_back distill squid_student
 ls -la "$OUT"

@@ -99,6 +99,7 @@ class LeggedRobot(LeggedRewards, VecEnv):
         self.rew_buf = torch.zeros(n, device=d)
         self.foot_rows = torch.tensor(s.foot_shape_rows, device=d, dtype=torch.long)
         self.penalised_shapes = torch.tensor(s.shape_is_penalised & ~s.shape_is_foot, device=d)
+        self.rewarded_collision_shapes = self.penalised_shapes & ~torch.tensor(s.shape_is_reward_ignored, device=d)
         self.terminal_shapes = torch.tensor(s.shape_is_terminal, device=d)
         self.gravity_dir = torch.tensor([0.0, 0.0, -1.0], device=d).repeat(n, 1)
         self.obs_scales = self.cfg.normalization.obs_scales

@@ -85,8 +85,11 @@ class LeggedRewards:
         return torch.sum(torch.square(self.torques), dim=-1)
 
     def _reward_collision(self) -> torch.Tensor:
-        """[r_coll] number of non-foot robot shapes in contact (with the ground or a tunnel wall)."""
-        return torch.sum((self.shape_in_contact & self.penalised_shapes).float(), dim=-1)
+        """[r_coll] number of non-foot robot shapes in contact (with the ground or a tunnel wall).
+
+        Shapes of ``rewards.collision_ignore`` bodies are left out of the reward (they still count in the metrics).
+        """
+        return torch.sum((self.shape_in_contact & self.rewarded_collision_shapes).float(), dim=-1)
 
     def _reward_feet_air_time(self) -> torch.Tensor:
         """[r_step] sum over feet of (t_air - 0.5 s) at touchdown, only while a planar command is given."""

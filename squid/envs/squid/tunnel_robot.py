@@ -130,7 +130,11 @@ class TunnelRobot(LeggedRobot):
         self.cl_tangent = torch.gather(t.cl_tangents[rows, cols], 1, idx.unsqueeze(-1).expand(-1, 1, 3)).squeeze(1)
         s_here = torch.gather(t.cl_s[rows, cols], 1, idx).squeeze(-1)
         self.course_length = t.length[rows, cols]
-        self.progress = torch.maximum(self.progress, s_here)
+        best = torch.maximum(self.progress, s_here)
+        # new ground this refresh; the reward reads the post-physics refresh (the post-reset one is overwritten
+        # by the next step's before any reward reads it)
+        self.progress_gain = best - self.progress
+        self.progress = best
         floor = torch.gather(t.cl_floor[rows, cols], 1, idx).squeeze(-1)
         ceiling = torch.gather(t.cl_ceiling[rows, cols], 1, idx).squeeze(-1)
         self.floor_clearance = self.base_pos[:, 2] - floor
@@ -186,6 +190,15 @@ class TunnelRobot(LeggedRobot):
         # success ends the episode as a truncation: PPO bootstraps it, so finishing early is never punished
         self.time_out_buf.copy_((self.episode_length_buf >= self.max_episode_length) | self.success_buf)
         self.reset_buf.copy_(contact | tilt | left | self.time_out_buf)
+
+    def _reward_progress(self) -> torch.Tensor:
+        """Rate [m/s] of new ground along the centreline this step (the episode's best progress), at most 2 m/s.
+
+        Not in Table III (docs/DESIGN.md): velocity tracking alone pays exp(-v*^2/0.25), up to 0.7 of its
+        maximum, for standing still, and the triangle expert learned to stay where it was (2026-12-13). Only new
+        ground counts, so walking back and forth earns nothing.
+        """
+        return torch.clamp(self.progress_gain / self.step_dt, 0.0, 2.0)
 
     def _reward_termination(self) -> torch.Tensor:
         """1 for an episode ended by a failure (neither the time limit nor success)."""

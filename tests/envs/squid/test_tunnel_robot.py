@@ -249,3 +249,22 @@ def test_spawn_rolls_to_a_floor_tilted_across_the_tunnel():
         env.step(torch.zeros(1, env.num_actions))
     assert torch.isfinite(env.base_pos).all()
     assert float(env.lateral_error[0]) < 0.3, "the robot stays inside the tilted triangle after spawning"
+
+
+def test_progress_reward_pays_only_new_ground(env):
+    """The progress term is the new best progress per second: (s - best) / dt, 0 behind the best, capped at 2 m/s."""
+    env.reset_idx(torch.ones(env.num_envs, dtype=torch.bool))
+    env.step(torch.zeros(env.num_envs, env.num_actions))
+    # s of the nearest centreline point, found here with numpy from the course's own samples
+    pts = env.terrain.cl_points[env.levels, env.cols].cpu().numpy()
+    base = env.base_pos.cpu().numpy()
+    nearest = np.argmin(((pts - base[:, None]) ** 2).sum(-1), axis=1)
+    s_here = env.terrain.cl_s[env.levels, env.cols].cpu().numpy()[np.arange(env.num_envs), nearest]
+    dt = env.step_dt
+    env.progress = torch.tensor(s_here - np.array([0.01, -1.0]), dtype=torch.float32)  # 1 cm behind, 1 m ahead
+    env._refresh_state()
+    torch.testing.assert_close(env._reward_progress(), torch.tensor([0.01 / dt, 0.0]), atol=1e-4, rtol=1e-4)
+    env.progress = torch.tensor(s_here - 0.5, dtype=torch.float32)  # a jump of 0.5 m in one step: capped
+    env._refresh_state()
+    torch.testing.assert_close(env._reward_progress(), torch.tensor([2.0, 2.0]))
+    assert "progress" in env.reward_scales

@@ -1,0 +1,13 @@
+#!/usr/bin/env bash
+# One campaign leg in one device call: the four experts (train.sh, TASKS) and the student's distillation
+# (distill_eval.sh, EXPERTS=0 STUDENT=0) side by side on one GPU for BUDGET s, each resumed from its newest run.
+# Brings back 4 expert checkpoints, the student's, two run tarballs and the Warp kernel cache (8 files, the most
+# a call returns). Usage: bash tools/device/campaign.sh BUDGET   (HARD_LIMIT: kill-after, default BUDGET + 200 s)
+set -u
+budget=${1:-360}
+limit=${HARD_LIMIT:-$(( budget + 200 < 570 ? budget + 200 : 570 ))}
+export TASKS=${TASKS:-"squid_circle:4096 squid_triangle:4096 squid_half_circle:2048 squid_gap:2048"}
+RESUME=1 HARD_LIMIT=$limit bash tools/device/train.sh "$budget" > /tmp/campaign_train.txt 2>&1 &
+RESUME=${STUDENT_RESUME:-1} EXPERTS=0 STUDENT=0 DISTILL_LIMIT=$limit bash tools/device/distill_eval.sh "$budget"
+wait
+cat /tmp/campaign_train.txt
