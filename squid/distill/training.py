@@ -10,7 +10,8 @@ from legged_gym_style_configs.squid.student_config import SquidStudentCfg
 from squid.distill.teacher_runs import resolve_teachers, single_teacher_specs
 from squid.utils.config import class_to_dict
 from squid.utils.helpers import (
-    apply_args, distributed_rank, find_checkpoint, find_run, get_args, load_run_config, new_run_dir, save_run_config,
+    apply_args, distributed_rank, find_checkpoint, find_run, finish_distributed, get_args, load_run_config, new_run_dir,
+    save_run_config,
 )
 
 DEFAULT_TASK = "squid_mixed"
@@ -83,4 +84,5 @@ def distill(args) -> str:
         print(f"[distill] resumed from {resume_path} at iteration {runner.current_learning_iteration}")
     print(f"[distill] rank {rank}: task {args.task}, {env.num_envs} envs on {env.device}, logging to {run_dir}")
     runner.learn(int(r.max_iterations), max_time=getattr(args, "max_time", None))
+    finish_distributed()
     return os.path.abspath(run_dir) if run_dir else ""

@@ -15,3 +15,7 @@ if __name__ == "__main__":
             print(f"[distill] run folder: {run_dir}")
     except TeacherError as exc:  # a missing, duplicated or mismatched teacher: one clear line, no traceback
         sys.exit(f"[distill] {exc}")
+    except (KeyError, ValueError, FileNotFoundError) as err:  # unknown task, config key or value, run, checkpoint
+        if os.getenv("SQUID_TRACEBACK"):  # the full traceback for debugging
+            raise
+        sys.exit(f"[distill] error: {err.args[0] if err.args else err}")

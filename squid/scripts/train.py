@@ -11,7 +11,9 @@ from squid.utils.training import train  # noqa: E402
 if __name__ == "__main__":
     try:
         run_dir = train(get_args("Train a SQUID task with PPO."))
-    except (KeyError, FileNotFoundError) as err:  # unknown task, config key, run or checkpoint: one line
+    except (KeyError, ValueError, FileNotFoundError) as err:  # unknown task, config key or value, run, checkpoint
+        if os.getenv("SQUID_TRACEBACK"):  # the full traceback for debugging
+            raise
         sys.exit(f"train.py: error: {err.args[0] if err.args else err}")
     if run_dir:  # empty on ranks > 0 of a distributed run
         print(f"[train] run folder: {run_dir}")

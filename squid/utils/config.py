@@ -44,8 +44,41 @@ def _parse_value(text: str) -> Any:
         return text
 
 
+def _typed(path: str, old: Any, new: Any, text: str) -> Any:
+    """Return ``new`` if it fits the type of the field's current value ``old``, else raise ``ValueError`` naming both.
+
+    An int field takes ints, a float field ints or floats, a bool field True/False, a str field strings, a list
+    field lists; a field that is None takes anything, and an int field at -1 ("latest", e.g. runner.load_run)
+    also takes a name.
+    """
+    def fail(kind: str):
+        raise ValueError(f"config key '{path}' takes {kind} (default {old!r}), got {text!r}")
+
+    if old is None:
+        return new
+    if isinstance(old, bool):
+        return new if isinstance(new, bool) else fail("True or False")
+    if isinstance(old, int):
+        if isinstance(new, int) and not isinstance(new, bool):
+            return new
+        return new if old == -1 and isinstance(new, str) else fail("an integer")
+    if isinstance(old, float):
+        return float(new) if isinstance(new, (int, float)) and not isinstance(new, bool) else fail("a number")
+    if isinstance(old, str):
+        return new if isinstance(new, str) else fail("a string (quote it: key='\"value\"')")
+    if isinstance(old, (list, tuple)):
+        return list(new) if isinstance(new, (list, tuple)) else fail("a list, e.g. key='[1, 2]'")
+    if isinstance(old, dict):
+        return new if isinstance(new, dict) else fail("a dict")
+    return new
+
+
 def apply_overrides(cfg: Any, overrides: list[str], root_name: str = "cfg") -> None:
-    """Apply ``a.b.c=value`` overrides to a config object; an unknown key raises ``KeyError`` naming it."""
+    """Apply ``a.b.c=value`` overrides to a config object; an unknown key raises ``KeyError`` naming it.
+
+    Each value must fit the type of the field it replaces (``ValueError`` naming the key, the default and the
+    value otherwise): ``env.tunnel.num_rows=abc`` fails here, not 20 s later inside the env build.
+    """
     for item in overrides:
         if "=" not in item:
             raise ValueError(f"override '{item}' is not of the form key.path=value")
@@ -58,7 +91,7 @@ def apply_overrides(cfg: Any, overrides: list[str], root_name: str = "cfg") -> N
                 if key not in node:
                     raise KeyError(f"unknown config key '{path}' ({root_name}: '{key}' not in {sorted(node)})")
                 if is_last:
-                    node[key] = _parse_value(text)
+                    node[key] = _typed(path, node[key], _parse_value(text), text)
                 else:
                     node = node[key]
                 continue
@@ -66,6 +99,6 @@ def apply_overrides(cfg: Any, overrides: list[str], root_name: str = "cfg") -> N
                 known = sorted(k for k in dir(node) if not k.startswith("_"))
                 raise KeyError(f"unknown config key '{path}' ({root_name}: '{key}' not in {known})")
             if is_last:
-                setattr(node, key, _parse_value(text))
+                setattr(node, key, _typed(path, getattr(node, key), _parse_value(text), text))
             else:
                 node = getattr(node, key)

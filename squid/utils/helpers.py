@@ -42,6 +42,20 @@ def distributed_rank() -> tuple[int, int, int]:
     return int(os.getenv("RANK", "0")), int(os.getenv("LOCAL_RANK", "0")), int(os.getenv("WORLD_SIZE", "1"))
 
 
+def finish_distributed() -> None:
+    """Wait for every rank, then tear the process group down before the interpreter exits.
+
+    A gloo group left to the interpreter's shutdown let a rank abort ("terminate called without an active
+    exception": its worker threads were destroyed while still joinable) when one rank left before the other
+    (issue 20). No-op when torch.distributed is not initialised.
+    """
+    import torch.distributed as dist
+
+    if dist.is_available() and dist.is_initialized():
+        dist.barrier()
+        dist.destroy_process_group()
+
+
 def apply_args(env_cfg, train_cfg, args: argparse.Namespace) -> None:
     """Write CLI flags and ``env.``/``train.`` overrides into the config instances (before anything is built)."""
     if getattr(args, "distributed", False):
@@ -69,6 +83,27 @@ def apply_args(env_cfg, train_cfg, args: argparse.Namespace) -> None:
         raise ValueError(f"overrides must start with 'env.' or 'train.': {bad}")
     apply_overrides(env_cfg, env_over, "env")
     apply_overrides(train_cfg, train_over, "train")
+    check_counts(env_cfg, train_cfg)
+
+
+# counts that must be at least 1, checked after the CLI is applied (0 or -3 envs failed 25 s later inside Newton,
+# save_interval=0 after a full iteration inside rsl-rl)
+COUNT_FIELDS = {"env": ["env.num_envs", "tunnel.num_rows", "tunnel.num_cols", "tunnel.num_blocks"],
+                "train": ["runner.max_iterations", "runner.save_interval", "runner.num_steps_per_env"]}
+
+
+def check_counts(env_cfg, train_cfg) -> None:
+    """Raise ``ValueError`` naming the first count field (``COUNT_FIELDS``) that is not an integer >= 1."""
+    for root, cfg in (("env", env_cfg), ("train", train_cfg)):
+        for path in COUNT_FIELDS[root]:
+            node = cfg
+            for key in path.split("."):
+                node = getattr(node, key, None)
+            if node is None:
+                continue  # the task has no such section (e.g. no tunnel on go2_flat)
+            if isinstance(node, bool) or not isinstance(node, int) or node < 1:
+                flag = {"env.num_envs": " (--num_envs)", "runner.max_iterations": " (--max_iterations)"}.get(path, "")
+                raise ValueError(f"{root}.{path}{flag} must be an integer >= 1, got {node!r}")
 
 
 def new_run_dir(experiment: str, run_name: str = "") -> str:
@@ -94,7 +129,12 @@ def find_run(experiment: str, load_run=-1) -> str:
     if not runs:
         raise FileNotFoundError(f"no runs of experiment '{experiment}' under {root}")
     if load_run in (-1, None, "-1"):
-        return os.path.join(root, runs[-1])
+        # the latest run that holds a checkpoint: a run that failed before its first save has only config.json
+        done = [d for d in runs if glob.glob(os.path.join(root, d, "model_*.pt"))]
+        if not done:
+            raise FileNotFoundError(f"no run of experiment '{experiment}' under {root} holds a model_<it>.pt "
+                                    f"checkpoint; runs: {', '.join(runs)}")
+        return os.path.join(root, done[-1])
     if str(load_run) not in runs:
         raise FileNotFoundError(f"run '{load_run}' not found under {root}; runs: {', '.join(runs)}")
     return os.path.join(root, str(load_run))

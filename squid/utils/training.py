@@ -5,7 +5,8 @@ from __future__ import annotations
 import os
 
 from squid.utils.config import class_to_dict
-from squid.utils.helpers import apply_args, distributed_rank, find_checkpoint, find_run, new_run_dir, save_run_config
+from squid.utils.helpers import (apply_args, distributed_rank, find_checkpoint, find_run, finish_distributed, new_run_dir,
+                                 save_run_config)
 
 
 def ppo_runner_dict(train_cfg) -> dict:
@@ -70,4 +71,5 @@ def train(args) -> str:
         runner.learn(num_learning_iterations=int(r.max_iterations), init_at_random_ep_len=True)
     except TimeBudgetReached:
         pass  # the checkpoint of the last iteration is saved; resume with --resume
+    finish_distributed()
     return os.path.abspath(run_dir) if run_dir else ""

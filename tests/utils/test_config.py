@@ -120,3 +120,27 @@ def test_editing_an_instance_leaves_the_class_and_other_instances_alone():
     if tb.runner.obs_groups != {"actor": ["policy"], "critic": ["critic"]}:
         leaks.append(f"runner.obs_groups={tb.runner.obs_groups}")
     assert not leaks, f"edits of one instance leaked into fresh instances: {leaks}"
+
+
+@pytest.mark.parametrize("path, value, kind", [
+    ("env.num_envs", "abc", "an integer"),
+    ("env.num_envs", "2.5", "an integer"),
+    ("rewards.scales.torques", "'strong'", "a number"),
+    ("rewards.only_positive_rewards", "1", "True or False"),
+    ("asset.penalize_contacts_on", "'calf'", "a list"),
+    ("asset.name", "3", "a string"),
+])
+def test_overrides_must_fit_the_type_of_the_field(path, value, kind):
+    cfg = Go2FlatCfg()
+    with pytest.raises(ValueError, match=f"'{path}' takes {kind}") as err:
+        apply_overrides(cfg, [f"{path}={value}"], "env")
+    assert value in str(err.value)
+
+
+def test_typed_overrides_still_take_what_fits():
+    cfg, train = Go2FlatCfg(), Go2FlatCfgPPO()
+    apply_overrides(cfg, ["rewards.scales.torques=-1", "env.num_envs=8", "asset.penalize_contacts_on=['base']"], "env")
+    assert cfg.rewards.scales.torques == -1.0 and isinstance(cfg.rewards.scales.torques, float)
+    assert cfg.env.num_envs == 8 and cfg.asset.penalize_contacts_on == ["base"]
+    apply_overrides(train, ["runner.load_run='2026-12-13_12-46-59'"], "train")  # -1 = latest also takes a name
+    assert train.runner.load_run == "2026-12-13_12-46-59"

@@ -87,6 +87,10 @@ def test_find_run_latest_by_name_and_errors_that_name_what_exists(logs):
     for name in ("2026-01-01_00-00-00", "2026-01-02_00-00-00_b"):
         os.makedirs(logs / "exp" / name)
     (logs / "exp" / "notes.txt").write_text("not a run")
+    with pytest.raises(FileNotFoundError, match="holds a model_<it>.pt"):
+        find_run("exp")  # folders without a checkpoint are no runs to resume
+    for name in ("2026-01-01_00-00-00", "2026-01-02_00-00-00_b"):
+        (logs / "exp" / name / "model_0.pt").write_bytes(b"")
     assert find_run("exp") == str(logs / "exp" / "2026-01-02_00-00-00_b")
     assert find_run("exp", "-1") == str(logs / "exp" / "2026-01-02_00-00-00_b")
     assert find_run("exp", "2026-01-01_00-00-00") == str(logs / "exp" / "2026-01-01_00-00-00")
@@ -96,6 +100,9 @@ def test_find_run_latest_by_name_and_errors_that_name_what_exists(logs):
     msg = str(err.value)
     assert "2025-12-31" in msg and "2026-01-01_00-00-00" in msg and "2026-01-02_00-00-00_b" in msg
     assert "notes.txt" not in msg
+    os.makedirs(logs / "exp" / "2026-01-03_00-00-00")  # a start that failed before its first checkpoint
+    (logs / "exp" / "2026-01-03_00-00-00" / "config.json").write_text("{}")
+    assert find_run("exp") == str(logs / "exp" / "2026-01-02_00-00-00_b"), "latest must skip a config-only folder"
 
 
 def test_find_checkpoint_takes_the_highest_iteration_numerically(tmp_path):
@@ -126,3 +133,18 @@ def test_run_config_round_trip(tmp_path):
     assert saved["env_cfg"] == class_to_dict(env_cfg) and saved["train_cfg"] == class_to_dict(train_cfg)
     with pytest.raises(FileNotFoundError, match="config.json"):
         load_run_config(str(tmp_path / "elsewhere"))
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["--task=go2_flat", "--num_envs", "0"], r"env.env.num_envs \(--num_envs\) must be an integer >= 1, got 0"),
+    (["--task=go2_flat", "--num_envs", "-3"], "got -3"),
+    (["--task=go2_flat", "train.runner.save_interval=0"], "train.runner.save_interval must be an integer >= 1"),
+    (["--task=squid_circle", "env.tunnel.num_rows=abc"], "'tunnel.num_rows' takes an integer"),
+])
+def test_bad_counts_and_values_fail_before_anything_is_built(argv, message):
+    from squid.envs import task_registry
+
+    args = get_args("test", argv=argv)
+    env_cfg, train_cfg = task_registry.get_cfgs(args.task)
+    with pytest.raises(ValueError, match=message):
+        apply_args(env_cfg, train_cfg, args)

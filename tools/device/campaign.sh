@@ -7,7 +7,11 @@ set -u
 budget=${1:-360}
 limit=${HARD_LIMIT:-$(( budget + 200 < 570 ? budget + 200 : 570 ))}
 export TASKS=${TASKS:-"squid_circle:4096 squid_triangle:4096 squid_half_circle:2048 squid_gap:2048"}
-RESUME=1 HARD_LIMIT=$limit bash tools/device/train.sh "$budget" > /tmp/campaign_train.txt 2>&1 &
-RESUME=${STUDENT_RESUME:-1} EXPERTS=0 STUDENT=0 DISTILL_LIMIT=$limit bash tools/device/distill_eval.sh "$budget"
+# the distillation picks its teachers first; the trainings' new run folders appear later (latest_run skips
+# folders without a checkpoint anyway)
+RESUME=${STUDENT_RESUME:-1} EXPERTS=0 STUDENT=0 DISTILL_LIMIT=$limit bash tools/device/distill_eval.sh "$budget" > /tmp/campaign_distill.txt 2>&1 &
+sleep 3
+RESUME=1 HARD_LIMIT=$limit bash tools/device/train.sh "$budget" > /tmp/campaign_train.txt 2>&1
 wait
+cat /tmp/campaign_distill.txt
 cat /tmp/campaign_train.txt

@@ -2,7 +2,13 @@
 export PYTHONPATH=/tmp/site:$PWD PYTHONUNBUFFERED=1
 export SQUID_LOGS_DIR=${SQUID_LOGS_DIR:-/tmp/squid_logs}  # survives between calls while the machine stays warm
 mkdir -p "$SQUID_LOGS_DIR"
-latest_run() { ls -d "$SQUID_LOGS_DIR/$1"/*/ 2>/dev/null | sort | tail -1 | sed 's:/$::'; }
+# the newest run folder of an experiment that holds a checkpoint (a run just started has only its config.json)
+latest_run() {
+  local d
+  for d in $(ls -d "$SQUID_LOGS_DIR/$1"/*/ 2>/dev/null | sort -r); do
+    ls "$d"model_*.pt > /dev/null 2>&1 && { echo "${d%/}"; return; }
+  done
+}
 # bring back: the newest checkpoint of each run (one file each) and one tarball of configs, events and logs
 bring_back() {
   local tag=$1; shift
