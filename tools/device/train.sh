@@ -22,5 +22,5 @@ done
 wait
 for f in "$SQUID_LOGS_DIR"/train_*.log; do echo "== $f"; grep -E "Learning iteration|time budget|Error|error" "$f" | tail -2; done
 bring_back train $(for tn in $tasks; do echo ${tn%%:*}; done)
-save_kernel_cache
+[ "${SAVE_CACHE:-1}" = 1 ] && save_kernel_cache  # SAVE_CACHE=0 when a later step of the call needs the file slot
 ls -la "$OUT"
