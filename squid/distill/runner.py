@@ -166,7 +166,7 @@ class DAggerRunner:
 
     def load(self, path: str, load_optimizer: bool = True) -> dict:
         """Restore a checkpoint written by ``save`` and continue after its iteration; return its infos."""
-        saved = torch.load(path, map_location=self.device, weights_only=False)
+        saved = torch.load(path, map_location=self.device, weights_only=True)
         self.alg.load(saved, load_optimizer=load_optimizer)
         self.alg.broadcast_parameters()
         self.current_learning_iteration = int(saved["iter"]) + 1

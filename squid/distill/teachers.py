@@ -33,7 +33,7 @@ def load_teacher(spec: TeacherSpec, obs: TensorDict, num_actions: int, device: s
     if absent:
         raise TeacherError(f"{name} reads observation groups {absent} that the env does not provide")
     try:
-        saved = torch.load(spec.checkpoint, map_location=device, weights_only=False)
+        saved = torch.load(spec.checkpoint, map_location=device, weights_only=True)
     except (OSError, RuntimeError) as exc:
         raise TeacherError(f"{name}: cannot read checkpoint ({exc})") from None
     if not isinstance(saved, dict) or "actor_state_dict" not in saved:

@@ -112,7 +112,7 @@ class HPKind(PolicyKind):
         if list(cfg["obs_groups"]["actor"]) != ["policy"]:
             raise ValueError(f"hp:{self.run.label}: the posture actor reads {cfg['obs_groups']['actor']}, "
                              "HP builds only the 'policy' group")
-        state = torch.load(self.run.checkpoint, map_location=env.device, weights_only=False)["actor_state_dict"]
+        state = torch.load(self.run.checkpoint, map_location=env.device, weights_only=True)["actor_state_dict"]
         actor = HPActor(env, None, posture_cfg)
         x = actor.observation()
         want = int(state["mlp.0.weight"].shape[1])

@@ -157,7 +157,7 @@ class PPOKind(PolicyKind):
         _, train_cfg = task_registry.get_cfgs(self.run.task)
         update_class_from_dict(train_cfg, self.run.config["train_cfg"])
         cfg = ppo_runner_dict(train_cfg)
-        state = torch.load(self.run.checkpoint, map_location=env.device, weights_only=False)["actor_state_dict"]
+        state = torch.load(self.run.checkpoint, map_location=env.device, weights_only=True)["actor_state_dict"]
         obs = env.get_observations()
         groups = cfg["obs_groups"]["actor"]
         check_obs(obs, groups, int(state["mlp.0.weight"].shape[1]), f"policy {self.run.label}")
@@ -203,7 +203,7 @@ class StudentKind(PolicyKind):
                                f"imported ({e}); student evaluation needs squid/distill") from e
         tc = self.run.config["train_cfg"]
         obs_cfg, scfg = tc["obs"], dict(tc["student"])
-        state = torch.load(self.run.checkpoint, map_location=env.device, weights_only=False)["student_state_dict"]
+        state = torch.load(self.run.checkpoint, map_location=env.device, weights_only=True)["student_state_dict"]
         obs = env.get_observations()
         proprio = int(state["rnn.weight_ih_l0"].shape[1]) - int(scfg["depth_latent_dim"])
         who = f"student {self.run.label}"

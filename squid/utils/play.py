@@ -152,7 +152,7 @@ def load_student_policy(env, run: PlayRun) -> StudentPlayPolicy:
     from squid.eval.policies import PolicyRun, StudentKind
 
     try:
-        saved = torch.load(run.checkpoint, map_location="cpu", weights_only=False)
+        saved = torch.load(run.checkpoint, map_location="cpu", weights_only=True)
     except Exception as exc:  # an empty or truncated file: say which one
         raise ValueError(f"{run.checkpoint}: cannot read the student checkpoint ({exc})") from None
     if not isinstance(saved, dict) or "student_state_dict" not in saved:

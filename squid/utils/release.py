@@ -22,7 +22,7 @@ def release_checkpoint(path: str) -> tuple[int, int]:
     if not os.path.isfile(path):
         raise FileNotFoundError(f"no checkpoint at {path}")
     before = os.path.getsize(path)
-    saved = torch.load(path, map_location="cpu", weights_only=False)
+    saved = torch.load(path, map_location="cpu", weights_only=True)
     if not isinstance(saved, dict) or not any(k.endswith("state_dict") for k in saved):
         raise ValueError(f"{path} is not a training checkpoint (no *_state_dict entries)")
     kept = {k: v for k, v in saved.items() if "optimizer" not in k}

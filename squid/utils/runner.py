@@ -85,12 +85,13 @@ class SquidOnPolicyRunner(OnPolicyRunner):
         A small release checkpoint (``python -m squid.utils.release``: no optimizer state) resumes too, with a
         fresh Adam and the configured learning rate; rsl-rl's own load would fail on the missing key.
         """
-        saved = torch.load(path, weights_only=False, map_location=map_location or self.device)
+        saved = torch.load(path, weights_only=True, map_location=map_location or self.device)
         if "optimizer_state_dict" not in saved:
             load_cfg = {**(load_cfg or {"actor": True, "critic": True, "iteration": True, "rnd": True}), "optimizer": False}
             print(f"[train] {path} holds no optimizer state (a release checkpoint): Adam starts fresh")
         if self.alg.load(saved, load_cfg, strict):
-            self.current_learning_iteration = saved["iter"]
+            # model_<N>.pt holds iteration N done: continue at N + 1 (rsl-rl's own load re-runs N), as DAgger does
+            self.current_learning_iteration = int(saved["iter"]) + 1
         infos = saved.get("infos") or {}
         env_state = infos.get("env_state")
         if env_state is not None and hasattr(self.env, "set_state"):

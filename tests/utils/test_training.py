@@ -94,7 +94,7 @@ def test_checkpoint_restores_iteration_weights_and_optimizer(trained, env, tmp_p
     assert b.current_learning_iteration == 0
     assert any(not torch.equal(v, a.alg.actor.state_dict()[k]) for k, v in b.alg.actor.state_dict().items())
     b.load(path)
-    assert b.current_learning_iteration == 7
+    assert b.current_learning_iteration == 8  # model_7 holds iteration 7 done: the next one is 8
     for model in ("actor", "critic"):
         sa, sb = getattr(a.alg, model).state_dict(), getattr(b.alg, model).state_dict()
         assert sa.keys() == sb.keys()
@@ -120,7 +120,7 @@ def test_release_checkpoint_drops_the_optimizer_and_still_loads_and_resumes(trai
     assert "optimizer_state_dict" not in saved and saved["iter"] == 7 and "env_state" in saved["infos"]
     b = SquidOnPolicyRunner(env, _small_runner_dict(), log_dir=None, device="cpu")
     b.load(path)
-    assert b.current_learning_iteration == 7
+    assert b.current_learning_iteration == 8
     obs = env.get_observations()
     torch.testing.assert_close(trained.get_inference_policy()(obs), b.get_inference_policy()(obs), rtol=0, atol=0)
     assert not b.alg.optimizer.state_dict()["state"]  # Adam starts fresh
