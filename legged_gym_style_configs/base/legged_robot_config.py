@@ -194,5 +194,6 @@ class LeggedRobotCfgPPO(BaseConfig):
         resume = False
         load_run = -1  # -1 = latest run folder
         checkpoint = -1  # -1 = latest model_<it>.pt
+        resumed_from = ""  # set by --resume: the checkpoint this run continued (recorded in its config.json)
         obs_groups = {"actor": ["policy"], "critic": ["critic"]}
         logger = "tensorboard"

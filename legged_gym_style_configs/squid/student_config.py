@@ -93,6 +93,7 @@ class SquidStudentCfg(BaseConfig):
         resume = False
         load_run = -1  # -1 = latest run folder
         checkpoint = -1  # -1 = latest model_<it>.pt
+        resumed_from = ""  # set by --resume: the checkpoint this run continued (recorded in its config.json)
         logger = "tensorboard"
         tunnel_classes = ["triangle", "circle", "half_circle", "gap"]  # classes distilled; one teacher each
         single_teacher = ""  # ablation: a class name (e.g. "circle") whose expert supervises every class

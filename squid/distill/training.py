@@ -10,8 +10,8 @@ from legged_gym_style_configs.squid.student_config import SquidStudentCfg
 from squid.distill.teacher_runs import resolve_teachers, single_teacher_specs
 from squid.utils.config import class_to_dict
 from squid.utils.helpers import (
-    apply_args, distributed_rank, find_checkpoint, find_run, finish_distributed, get_args, load_run_config, new_run_dir,
-    save_run_config,
+    apply_args, cli_summary, distributed_rank, find_checkpoint, find_run, finish_distributed, get_args, load_run_config,
+    new_run_dir, removed_if_no_checkpoint, restore_run_config, save_run_config,
 )
 
 DEFAULT_TASK = "squid_mixed"
@@ -61,6 +61,13 @@ def distill(args) -> str:
         resume_run = find_run(r.experiment_name, r.load_run)
         resume_path = find_checkpoint(resume_run, r.checkpoint)
         teachers = teachers or load_run_config(resume_run)["train_cfg"]["runner"]["teachers"]
+        cfg, (env_cfg, _) = SquidStudentCfg(), task_registry.get_cfgs(args.task)  # the resumed run's, CLI on top
+        restore_run_config(env_cfg, cfg, resume_run, args.task)
+        apply_args(env_cfg, cfg, args)
+        r = cfg.runner
+        r.resumed_from = resume_path
+        if distributed_rank()[0] == 0:
+            print(f"[distill] resuming with the configs of {resume_run}; on top: {cli_summary(args) or 'nothing'}")
     if not teachers:
         raise SystemExit("[distill] no teachers: pass --teachers logs/<experiment>[/<run>] ... (globs ok)")
     rank = distributed_rank()[0] if getattr(args, "distributed", False) else 0
@@ -78,11 +85,12 @@ def distill(args) -> str:
     if rank == 0:  # only rank 0 writes the run folder, config, checkpoints, logs and exports
         run_dir = new_run_dir(r.experiment_name, r.run_name)
         save_run_config(run_dir, args.task, env_cfg, cfg)
-    runner = DAggerRunner(env, cfg, specs, log_dir=run_dir, device=str(env.device))
-    if resume_path is not None:
-        runner.load(resume_path)
-        print(f"[distill] resumed from {resume_path} at iteration {runner.current_learning_iteration}")
-    print(f"[distill] rank {rank}: task {args.task}, {env.num_envs} envs on {env.device}, logging to {run_dir}")
-    runner.learn(int(r.max_iterations), max_time=getattr(args, "max_time", None))
+    with removed_if_no_checkpoint(run_dir):
+        runner = DAggerRunner(env, cfg, specs, log_dir=run_dir, device=str(env.device))
+        if resume_path is not None:
+            runner.load(resume_path)
+            print(f"[distill] resumed from {resume_path} at iteration {runner.current_learning_iteration}")
+        print(f"[distill] rank {rank}: task {args.task}, {env.num_envs} envs on {env.device}, logging to {run_dir}")
+        runner.learn(int(r.max_iterations), max_time=getattr(args, "max_time", None))
     finish_distributed()
     return os.path.abspath(run_dir) if run_dir else ""

@@ -3,14 +3,16 @@
 from __future__ import annotations
 
 import argparse
+import contextlib
 import glob
 import json
 import os
 import re
+import shutil
 from datetime import datetime
 
 from squid import logs_dir
-from squid.utils.config import apply_overrides, class_to_dict
+from squid.utils.config import apply_overrides, class_to_dict, update_class_from_dict
 
 
 def get_args(description: str, extra: list[tuple] | None = None, argv: list[str] | None = None) -> argparse.Namespace:
@@ -106,6 +108,13 @@ def check_counts(env_cfg, train_cfg) -> None:
                 raise ValueError(f"{root}.{path}{flag} must be an integer >= 1, got {node!r}")
 
 
+def cli_summary(args: argparse.Namespace) -> str:
+    """Return the flags and overrides given on the command line that change configs, as one line."""
+    flags = [f"--{k} {getattr(args, k)}" for k in ("num_envs", "seed", "device", "max_iterations")
+             if getattr(args, k, None) is not None]
+    return ", ".join(flags + list(args.overrides))
+
+
 def new_run_dir(experiment: str, run_name: str = "") -> str:
     """Return a fresh ``<logs>/<experiment>/<date>_<run_name>`` path (created)."""
     stamp = datetime.now().strftime("%Y-%m-%d_%H-%M-%S")
@@ -118,6 +127,22 @@ def new_run_dir(experiment: str, run_name: str = "") -> str:
         except FileExistsError:
             k += 1
             path = f"{base}_{k}"
+
+
+@contextlib.contextmanager
+def removed_if_no_checkpoint(run_dir: str | None):
+    """Remove ``run_dir`` when the block fails before a checkpoint was written there, then re-raise.
+
+    A corrupt checkpoint, a teacher mismatch or a crash in the first iteration left a config-only folder that the
+    next ``--resume`` took for the latest run. A folder that holds a checkpoint is kept: it can be resumed.
+    """
+    try:
+        yield
+    except BaseException:
+        if run_dir and os.path.isdir(run_dir) and not glob.glob(os.path.join(run_dir, "model_*.pt")):
+            shutil.rmtree(run_dir, ignore_errors=True)
+            print(f"[squid] removed {run_dir}: the run failed before its first checkpoint")
+        raise
 
 
 def find_run(experiment: str, load_run=-1) -> str:
@@ -160,6 +185,25 @@ def save_run_config(run_dir: str, task: str, env_cfg, train_cfg) -> str:
         json.dump({"task": task, "env_cfg": class_to_dict(env_cfg), "train_cfg": class_to_dict(train_cfg)}, f, indent=2)
     os.replace(path + ".tmp", path)
     return path
+
+
+# runner fields that describe this invocation, not the resumed run: never taken from the saved config
+RESUME_KEEP = ("resume", "load_run", "checkpoint", "resumed_from", "max_iterations")
+
+
+def restore_run_config(env_cfg, train_cfg, run_dir: str, task: str) -> None:
+    """Write a run's saved configs into the task's default config instances, for ``--resume``.
+
+    A resumed run continues with the configs it was trained with (rewards, learning rate, seed, ...); the CLI is
+    applied on top afterwards. Fields added to the code since the run was saved keep their defaults. A run of
+    another task is refused: its observations and actions need not match.
+    """
+    saved = load_run_config(run_dir)
+    if saved.get("task") not in (None, task):
+        raise ValueError(f"--resume: run {run_dir} was trained on task '{saved['task']}', not '{task}'")
+    runner = {k: v for k, v in saved["train_cfg"].get("runner", {}).items() if k not in RESUME_KEEP}
+    update_class_from_dict(env_cfg, saved["env_cfg"])
+    update_class_from_dict(train_cfg, {**saved["train_cfg"], "runner": runner})
 
 
 def load_run_config(run_dir: str) -> dict:

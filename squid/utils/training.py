@@ -5,7 +5,8 @@ from __future__ import annotations
 import os
 
 from squid.utils.config import class_to_dict
-from squid.utils.helpers import (apply_args, distributed_rank, find_checkpoint, find_run, finish_distributed, new_run_dir,
+from squid.utils.helpers import (apply_args, cli_summary, distributed_rank, find_checkpoint, find_run, finish_distributed,
+                                 new_run_dir, removed_if_no_checkpoint, restore_run_config,
                                  save_run_config)
 
 
@@ -53,23 +54,31 @@ def train(args) -> str:
     if r.resume:
         # legged_gym semantics: load from an earlier run (default: the latest), write into a new run folder;
         # looked up before the env is built so that a missing run fails in seconds
-        resume_path = find_checkpoint(find_run(r.experiment_name, r.load_run), r.checkpoint)
+        resume_run = find_run(r.experiment_name, r.load_run)
+        resume_path = find_checkpoint(resume_run, r.checkpoint)
+        env_cfg, train_cfg = task_registry.get_cfgs(args.task)  # the resumed run's configs, the CLI on top
+        restore_run_config(env_cfg, train_cfg, resume_run, args.task)
+        apply_args(env_cfg, train_cfg, args)
+        train_cfg.runner.resumed_from = resume_path
+        if distributed_rank()[0] == 0:
+            print(f"[train] resuming with the configs of {resume_run}; on top: {cli_summary(args) or 'nothing'}")
     env, env_cfg, train_cfg = make_env(args.task, env_cfg=env_cfg, train_cfg=train_cfg)
     rank = distributed_rank()[0] if getattr(args, "distributed", False) else 0
     run_dir = None
     if rank == 0:  # only rank 0 writes the run folder, config, checkpoints and logs
         run_dir = new_run_dir(r.experiment_name, r.run_name)
         save_run_config(run_dir, args.task, env_cfg, train_cfg)
-    runner = SquidOnPolicyRunner(env, ppo_runner_dict(train_cfg), log_dir=run_dir, device=str(env.device))
-    if resume_path is not None:
-        runner.load(resume_path)
-        print(f"[train] resumed from {resume_path} at iteration {runner.current_learning_iteration}")
-    if rank == 0:
-        print(f"[train] task {args.task}: {env.num_envs} envs on {env.device}, logging to {run_dir}")
-    runner.set_time_budget(getattr(args, "max_time", None))
-    try:
-        runner.learn(num_learning_iterations=int(r.max_iterations), init_at_random_ep_len=True)
-    except TimeBudgetReached:
-        pass  # the checkpoint of the last iteration is saved; resume with --resume
+    with removed_if_no_checkpoint(run_dir):
+        runner = SquidOnPolicyRunner(env, ppo_runner_dict(train_cfg), log_dir=run_dir, device=str(env.device))
+        if resume_path is not None:
+            runner.load(resume_path)
+            print(f"[train] resumed from {resume_path} at iteration {runner.current_learning_iteration}")
+        if rank == 0:
+            print(f"[train] task {args.task}: {env.num_envs} envs on {env.device}, logging to {run_dir}")
+        runner.set_time_budget(getattr(args, "max_time", None))
+        try:
+            runner.learn(num_learning_iterations=int(r.max_iterations), init_at_random_ep_len=True)
+        except TimeBudgetReached:
+            pass  # the checkpoint of the last iteration is saved; resume with --resume
     finish_distributed()
     return os.path.abspath(run_dir) if run_dir else ""

@@ -148,3 +148,45 @@ def test_bad_counts_and_values_fail_before_anything_is_built(argv, message):
     env_cfg, train_cfg = task_registry.get_cfgs(args.task)
     with pytest.raises(ValueError, match=message):
         apply_args(env_cfg, train_cfg, args)
+
+
+def test_resume_restores_the_saved_configs_with_the_cli_on_top(logs):
+    """A run saved with other rewards, lr and seed resumes with them; CLI flags and overrides still win."""
+    from squid.utils.helpers import restore_run_config, save_run_config
+
+    env_cfg, train_cfg = Go2FlatCfg(), Go2FlatCfgPPO()
+    apply_args(env_cfg, train_cfg, get_args("t", argv=["--seed", "3", "env.rewards.scales.torques=-0.5",
+                                                       "train.algorithm.learning_rate=0.005"]))
+    run = logs / "go2_flat" / "2026-01-01_00-00-00"
+    os.makedirs(run)
+    save_run_config(str(run), "go2_flat", env_cfg, train_cfg)
+    env2, train2 = Go2FlatCfg(), Go2FlatCfgPPO()
+    restore_run_config(env2, train2, str(run), "go2_flat")
+    apply_args(env2, train2, get_args("t", argv=["--resume", "train.runner.save_interval=7"]))
+    assert env2.rewards.scales.torques == -0.5 and train2.algorithm.learning_rate == 0.005
+    assert env2.seed == 3 and train2.runner.save_interval == 7 and train2.runner.resume
+    assert env2.rewards.scales.tracking_lin_vel == Go2FlatCfg().rewards.scales.tracking_lin_vel
+    env3, train3 = Go2FlatCfg(), Go2FlatCfgPPO()
+    restore_run_config(env3, train3, str(run), "go2_flat")
+    apply_args(env3, train3, get_args("t", argv=["--resume", "--seed", "5", "env.rewards.scales.torques=-0.1"]))
+    assert env3.seed == 5 and env3.rewards.scales.torques == -0.1  # the CLI wins over the saved run
+    with pytest.raises(ValueError, match="trained on task 'go2_flat', not 'squid_circle'"):
+        restore_run_config(Go2FlatCfg(), Go2FlatCfgPPO(), str(run), "squid_circle")
+
+
+def test_a_run_that_fails_before_its_first_checkpoint_leaves_no_folder(logs):
+    from squid.utils.helpers import removed_if_no_checkpoint
+
+    failed, kept = logs / "exp" / "failed", logs / "exp" / "kept"
+    for d in (failed, kept):
+        os.makedirs(d)
+        (d / "config.json").write_text("{}")
+    (kept / "model_3.pt").write_bytes(b"")
+    for d in (failed, kept):
+        with pytest.raises(RuntimeError, match="corrupt"):
+            with removed_if_no_checkpoint(str(d)):
+                raise RuntimeError("corrupt checkpoint")
+    assert not failed.exists() and (kept / "model_3.pt").exists()
+    with removed_if_no_checkpoint(str(logs / "exp" / "kept")):
+        pass
+    assert kept.exists()
