@@ -108,7 +108,9 @@ class LeggedRobot(LeggedRewards, VecEnv):
         )
         self.push_interval = int(np.ceil(self.cfg.domain_rand.push_interval_s / self.step_dt))
         self.resample_interval = int(np.ceil(self.cfg.commands.resampling_time / self.step_dt))
-        self.termination_reasons = {"contact": torch.zeros_like(self.reset_buf), "orientation": torch.zeros_like(self.reset_buf)}
+        self.termination_reasons = {"contact": torch.zeros_like(self.reset_buf), "orientation": torch.zeros_like(self.reset_buf),
+                                    "nonfinite_action": torch.zeros_like(self.reset_buf)}
+        self.nonfinite_action_count = torch.zeros((), dtype=torch.long, device=d)  # envs given NaN/inf actions, ever
 
     def _randomize_physics(self) -> None:
         """Draw per-env friction and added base mass once (legged_gym's start-up randomisation)."""
@@ -168,7 +170,11 @@ class LeggedRobot(LeggedRewards, VecEnv):
     def step(self, actions: torch.Tensor):
         """Apply actions for one policy step, then return (obs, rewards, dones, extras) with auto-reset."""
         clip = self.cfg.normalization.clip_actions
-        self.actions.copy_(torch.clamp(actions.to(self.device), -clip, clip))
+        actions = actions.to(self.device)
+        # a NaN or inf action would turn that world's physics, observations and rewards into NaN for good: it is
+        # replaced by the default pose, and the env is reset at the end of this step and counted (no host sync)
+        finite = torch.isfinite(actions).all(dim=-1)
+        self.actions.copy_(torch.where(finite.unsqueeze(-1), torch.clamp(actions, -clip, clip), 0.0))
         self.dof_target.copy_(self.default_dof_pos + self.cfg.control.action_scale * self.actions)
         self.scene.step()
         # only capacity bits drop contacts or constraints; solver iteration limits are not failures
@@ -181,6 +187,9 @@ class LeggedRobot(LeggedRewards, VecEnv):
         self.energy_buf += self.abs_torque_dt.sum(dim=-1)
         self._post_physics()
         self.check_termination()
+        self.termination_reasons["nonfinite_action"] = ~finite
+        self.reset_buf |= ~finite
+        self.nonfinite_action_count += (~finite).sum()
         self.compute_reward()
         extras = self._episode_extras(self.reset_buf)
         self.reset_idx(self.reset_buf)

@@ -268,3 +268,17 @@ def test_progress_reward_pays_only_new_ground(env):
     env._refresh_state()
     torch.testing.assert_close(env._reward_progress(), torch.tensor([2.0, 2.0]))
     assert "progress" in env.reward_scales
+
+
+def test_a_nonfinite_action_resets_only_its_env_and_is_counted(env):
+    """A NaN action is replaced by the default pose, that env is reset as a failure and counted; others go on."""
+    env.reset_idx(torch.ones(env.num_envs, dtype=torch.bool))
+    env.step(torch.zeros(env.num_envs, env.num_actions))
+    before = int(env.nonfinite_action_count)
+    actions = torch.zeros(env.num_envs, env.num_actions)
+    actions[0, 3] = float("nan")
+    obs, rew, dones, extras = env.step(actions)
+    assert bool(dones[0]) and not bool(dones[1]) and not bool(extras["time_outs"][0])
+    assert int(env.nonfinite_action_count) == before + 1
+    assert torch.isfinite(obs["policy"]).all() and torch.isfinite(rew).all()
+    assert torch.isfinite(env.joint_q).all()
