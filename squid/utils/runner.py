@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import copy
+import math
 import os
 import time
 
@@ -24,12 +26,56 @@ class TimeBudgetReached(Exception):
     """Raised after the iteration that used up ``max_time``; its checkpoint has been saved."""
 
 
+class NonFiniteLoss(RuntimeError):
+    """Raised when an update gave a NaN/inf loss or weights; the weights before it have been restored and saved."""
+
+
+def all_finite(tensors) -> bool:
+    """Return whether every tensor is finite everywhere (one host read)."""
+    flags = [torch.isfinite(t).all() for t in tensors]
+    return bool(torch.stack(flags).all()) if flags else True
+
+
 class SquidOnPolicyRunner(OnPolicyRunner):
     """PPO runner whose checkpoints are written atomically and carry ``env.get_state()`` for resuming.
 
     Multi-process training follows torchrun's WORLD_SIZE/RANK/LOCAL_RANK as rsl-rl does (NCCL on CUDA); on the
     CPU it uses the gloo backend instead, so the distributed path can be tested without GPUs.
     """
+
+    def __init__(self, *args, **kwargs) -> None:
+        super().__init__(*args, **kwargs)
+        self._updates_done = 0
+        self._guard_updates()
+
+    def _guard_updates(self) -> None:
+        """Make a NaN/inf loss or weight stop the run with the last good weights saved, naming the iteration.
+
+        rsl-rl checks the env's outputs for NaN, not the update: a diverged update would otherwise be trained on
+        (and saved) until the next NaN observation stopped the run, losing everything since the last save.
+        """
+        update = self.alg.update
+
+        def guarded_update():
+            good = copy.deepcopy(self.alg.save())  # weights and optimizer before this update (small MLPs)
+            loss = update()
+            it = self.current_learning_iteration + (1 if self._updates_done else 0)
+            bad = sorted(k for k, v in loss.items() if not math.isfinite(float(v)))
+            params = [p for m in (self.alg.actor, self.alg.critic) for p in m.parameters()]
+            if bad or not all_finite(params):
+                self.alg.load(good, None, True)
+                where = ""
+                if self.logger.writer is not None and it > 0:
+                    self.current_learning_iteration = it - 1
+                    where = os.path.join(self.logger.log_dir, f"model_{it - 1}.pt")
+                    self.save(where)
+                    where = f"; the weights before it are saved in {where}"
+                raise NonFiniteLoss(f"PPO update of iteration {it} gave a non-finite "
+                                    f"{', '.join(bad) if bad else 'weight'}{where}")
+            self._updates_done += 1
+            return loss
+
+        self.alg.update = guarded_update
 
     def set_time_budget(self, seconds: float | None) -> None:
         """Stop learning after the first iteration that ends past ``seconds`` of wall time, saving a checkpoint.

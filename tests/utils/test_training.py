@@ -230,3 +230,28 @@ def test_train_py_max_time_stops_early_with_a_resumable_checkpoint(tmp_path):
     assert [p.name for p in run.glob("model_*.pt")] == ["model_0.pt"], "only the budget's checkpoint is written"
     assert torch.load(run / "model_0.pt", weights_only=False)["iter"] == 0
     assert "time budget of 0 s used up" in proc.stdout
+
+
+def test_a_diverged_update_stops_the_run_with_the_last_good_weights_saved(go2_env, tmp_path, monkeypatch):
+    """The second update turns a weight into NaN: the run stops naming iteration 1, model_0 holds finite weights."""
+    from rsl_rl.algorithms import PPO
+
+    original, calls = PPO.update, []
+
+    def diverging_update(self):
+        out = original(self)
+        calls.append(1)
+        if len(calls) == 2:
+            with torch.no_grad():
+                next(self.actor.parameters()).fill_(float("nan"))
+        return out
+
+    monkeypatch.setattr(PPO, "update", diverging_update)
+    runner = SquidOnPolicyRunner(go2_env, _small_runner_dict(), log_dir=str(tmp_path), device="cpu")
+    with pytest.raises(runner_module.NonFiniteLoss, match="iteration 1 gave a non-finite weight") as err:
+        runner.learn(num_learning_iterations=3)
+    assert "model_0.pt" in str(err.value)
+    saved = torch.load(tmp_path / "model_0.pt", weights_only=True)
+    assert saved["iter"] == 0 and all(torch.isfinite(v).all() for v in saved["actor_state_dict"].values())
+    assert all(torch.isfinite(p).all() for p in runner.alg.actor.parameters()), "the good weights are restored"
+    assert not (tmp_path / "model_1.pt").exists()
