@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import copy
+import math
+
 import torch
 import torch.nn.functional as F
 from tensordict import TensorDict
@@ -11,6 +14,7 @@ from squid.distill.buffer import ClassBalancedChunkBuffer
 from squid.distill.student import StudentPolicy
 from squid.distill.teachers import MultiTeacher
 from squid.tunnels import TUNNEL_CLASSES
+from squid.utils.runner import NonFiniteLoss, all_finite
 
 LOSSES = ("mse", "huber")
 
@@ -118,6 +122,7 @@ class DAgger:
         self.step = 0
         stats = self._rollout_stats()
         self._aggregate_rollout()
+        good = copy.deepcopy(self.save())  # the student before this update: restored if the update diverges
         self.student.update_normalization(self.rollout["proprio"].flatten(0, 1))
         sums, counts = torch.zeros(len(TUNNEL_CLASSES)), torch.zeros(len(TUNNEL_CLASSES))
         for _ in range(int(self.alg_cfg.num_mini_batches)):
@@ -125,6 +130,10 @@ class DAgger:
             s, c = self.update_batch(batch)
             sums, counts = sums + s, counts + c
         stats["behavior"] = float(sums.sum() / counts.sum().clamp(min=1))
+        if not math.isfinite(stats["behavior"]) or not all_finite(list(self.student.parameters())):
+            self.load(good)
+            what = "loss" if not math.isfinite(stats["behavior"]) else "weight"
+            raise NonFiniteLoss(f"DAgger update gave a non-finite {what}; the student before it is restored")
         self.beta_schedule.observe(stats["action_error"])
         for k, name in enumerate(TUNNEL_CLASSES):
             if counts[k] > 0:

@@ -15,7 +15,7 @@ from squid.distill.student import make_student
 from squid.distill.teacher_runs import TeacherSpec
 from squid.distill.teachers import MultiTeacher, build_multi_teacher
 from squid.tunnels import TUNNEL_CLASSES
-from squid.utils.runner import atomic_torch_save
+from squid.utils.runner import NonFiniteLoss, atomic_torch_save
 
 
 class DAggerRunner:
@@ -105,7 +105,14 @@ class DAggerRunner:
                     self.logger.process_env_step(rewards, dones, extras)
                     self._track_episodes(dones, tunnel_class)
             t1 = time.time()
-            stats = self.alg.update()
+            try:
+                stats = self.alg.update()
+            except NonFiniteLoss as err:  # the student before the update is restored: save it as the last good one
+                where = ""
+                if self.log_dir is not None and it > 0:
+                    where = os.path.join(self.log_dir, f"model_{it - 1}.pt")
+                    self.save(where)
+                raise NonFiniteLoss(f"iteration {it}: {err}" + (f", saved in {where}" if where else "")) from None
             t2 = time.time()
             self.current_learning_iteration = it + 1
             self._log(it, start, total, t1 - t0, t2 - t1, stats)

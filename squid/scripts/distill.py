@@ -7,12 +7,15 @@ sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspa
 
 from squid.distill.teacher_runs import TeacherError  # noqa: E402
 from squid.distill.training import distill, parse_distill_args  # noqa: E402
+from squid.utils.runner import NonFiniteLoss  # noqa: E402
 
 if __name__ == "__main__":
     try:
         run_dir = distill(parse_distill_args())
         if run_dir:  # empty on the ranks > 0 of a --distributed run
             print(f"[distill] run folder: {run_dir}")
+    except NonFiniteLoss as exc:  # the last good student is saved: the message names the file
+        sys.exit(f"[distill] error: {exc}")
     except TeacherError as exc:  # a missing, duplicated or mismatched teacher: one clear line, no traceback
         sys.exit(f"[distill] {exc}")
     except (KeyError, ValueError, FileNotFoundError) as err:  # unknown task, config key or value, run, checkpoint

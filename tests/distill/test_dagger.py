@@ -142,3 +142,17 @@ def test_error_beta_decays_on_the_rollout_error_and_survives_save_load(logs):
     fresh.update()
     fresh.set_iteration(3)
     assert fresh.beta == pytest.approx(0.45)
+
+
+def test_a_nonfinite_loss_restores_the_student_and_raises(logs):
+    """NaN teacher labels make the loss NaN: update() raises and the student keeps its weights from before."""
+    from squid.utils.runner import NonFiniteLoss
+
+    alg, env = make_alg(logs)
+    rollout(alg, env)
+    before = {k: v.clone() for k, v in alg.student.state_dict().items()}
+    alg.rollout["label"].fill_(float("nan"))
+    with pytest.raises(NonFiniteLoss, match="non-finite loss"):
+        alg.update()
+    for k, v in alg.student.state_dict().items():
+        assert torch.equal(v, before[k]), k
