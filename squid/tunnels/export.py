@@ -61,12 +61,21 @@ def _add_course(stage, root: str, course: Course, offset: np.ndarray, with_piece
             _define_piece(stage, f"{root}/pieces/piece_{k:05d}", piece.translated(offset))
 
 
+USD_SUFFIXES = (".usd", ".usda", ".usdc")
+
+
 def export_usd(target: Course | TunnelGrid, path: str, with_pieces: bool = False) -> str:
     """Write a course or grid to a USD file (.usda/.usd), z up, metres; return the path."""
     from pxr import Usd, UsdGeom
 
     if not isinstance(target, (Course, TunnelGrid)):
         raise ValueError(f"target={type(target).__name__} is not a Course or TunnelGrid")
+    path = os.fspath(path)
+    if os.path.splitext(path)[1].lower() not in USD_SUFFIXES:
+        raise ValueError(f"USD path {path!r} must end in one of {', '.join(USD_SUFFIXES)}")
+    folder = os.path.dirname(os.path.abspath(path))
+    if not os.path.isdir(folder) or not os.access(folder, os.W_OK):
+        raise ValueError(f"cannot write {path!r}: folder {folder!r} is missing or not writable")
     stage = Usd.Stage.CreateInMemory()
     UsdGeom.SetStageUpAxis(stage, UsdGeom.Tokens.z)
     UsdGeom.SetStageMetersPerUnit(stage, 1.0)

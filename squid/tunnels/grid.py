@@ -86,6 +86,9 @@ def make_grid(
     for name, value in (("num_rows", num_rows), ("num_cols", num_cols)):
         if not isinstance(value, (int, np.integer)) or not 1 <= value <= 1000:
             raise ValueError(f"{name}={value!r} is outside the allowed range [1, 1000]")
+    if not isinstance(spacing, (int, float, np.number)) or not np.isfinite(spacing) or not 0.0 <= spacing <= 100.0:
+        raise ValueError(f"spacing={spacing!r} m is outside the allowed range [0, 100] (overlapping or non-finite "
+                         "courses)")
     courses, class_index, difficulty = [], np.zeros((num_rows, num_cols), int), np.full((num_rows, num_cols), np.nan)
     for i in range(num_rows):
         row = []

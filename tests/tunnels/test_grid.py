@@ -70,3 +70,9 @@ def test_tunnels_never_import_the_simulator():
                     assert top not in ("torch", "warp", "newton"), f"{path.name} imports {name}"
                     if top in ("pxr", "coacd"):  # heavy optional interop: only inside functions
                         assert node.col_offset > 0, f"{path.name} imports {name} at module level"
+
+
+@pytest.mark.parametrize("spacing", [-5.0, float("nan"), float("inf")])
+def test_grid_refuses_a_negative_or_nonfinite_spacing(spacing):
+    with pytest.raises(ValueError, match="spacing="):
+        make_grid(("circle",), num_rows=1, num_cols=2, spacing=spacing)

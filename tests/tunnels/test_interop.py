@@ -122,3 +122,12 @@ def test_bad_user_meshes_raise_and_write_nothing(tmp_path, monkeypatch):
     assert not out.exists()
     with pytest.raises(ValueError, match=r"threshold=5.*\[0\.01, 1\.0\]"):
         importer.decompose(trimesh.creation.box(), threshold=5)
+
+
+def test_usd_export_refuses_a_bad_suffix_or_folder_and_writes_nothing(tmp_path):
+    course = make_course("circle", difficulty=0.5, seed=0)
+    with pytest.raises(ValueError, match=r"must end in one of \.usd, \.usda, \.usdc"):
+        export.export_usd(course, str(tmp_path / "course.obj"))
+    with pytest.raises(ValueError, match="missing or not writable"):
+        export.export_usd(course, str(tmp_path / "no_such_folder" / "course.usda"))
+    assert list(tmp_path.iterdir()) == []
