@@ -33,7 +33,12 @@ def parse_play_args(argv=None):
 
 
 if __name__ == "__main__":
-    result = play(parse_play_args())
+    try:
+        result = play(parse_play_args())
+    except (KeyError, ValueError, FileNotFoundError) as err:  # unknown task, missing run or checkpoint: one line
+        if os.getenv("SQUID_TRACEBACK"):
+            raise
+        sys.exit(f"play.py: error: {err.args[0] if err.args else err}")
     print(how_to_open(result))
     if result["url"]:
         input("[play] serving the recording; press Enter to stop\n")
