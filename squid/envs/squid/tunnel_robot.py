@@ -292,10 +292,16 @@ class TunnelRobot(LeggedRobot):
         return {"levels": self.levels.cpu(), "cols": self.cols.cpu()}
 
     def set_state(self, state: dict) -> None:
-        """Restore the curriculum state from a checkpoint when the env count matches, respawning every robot.
+        """Restore the curriculum state from a checkpoint (remapped to another env count), respawning every robot.
 
         The respawn matters: progress is measured along the course of (level, col), so changing the cell under
         a standing robot would read its position on another course (resumed runs logged instant successes).
         """
-        if state and len(state["levels"]) == self.num_envs:
-            self.assign_courses(state["levels"], state["cols"])
+        if not state:
+            return
+        levels, cols = state["levels"], state["cols"]
+        if len(levels) != self.num_envs:  # another --num_envs: env i takes the cell of saved env i mod saved count
+            print(f"[squid] curriculum state of {len(levels)} envs remapped onto {self.num_envs} envs")
+            pick = torch.arange(self.num_envs) % len(levels)
+            levels, cols = levels[pick], cols[pick]
+        self.assign_courses(levels, cols)

@@ -282,3 +282,12 @@ def test_a_nonfinite_action_resets_only_its_env_and_is_counted(env):
     assert int(env.nonfinite_action_count) == before + 1
     assert torch.isfinite(obs["policy"]).all() and torch.isfinite(rew).all()
     assert torch.isfinite(env.joint_q).all()
+
+
+def test_curriculum_state_of_another_env_count_is_remapped(env):
+    """A checkpoint of 3 envs restored into 2: env i takes saved env i mod 3's cell (not silently dropped)."""
+    state = {"levels": torch.tensor([1, 0, 1]), "cols": torch.tensor([0, 0, 0])}
+    env.set_state(state)
+    torch.testing.assert_close(env.levels.cpu(), torch.tensor([1, 0]))
+    env.set_state({"levels": torch.tensor([0]), "cols": torch.tensor([0])})
+    torch.testing.assert_close(env.levels.cpu(), torch.tensor([0, 0]))
