@@ -2,6 +2,8 @@
 
     python -m squid.tunnels.report [--margin 0.01] [--out docs/figures/tunnel_cross_sections.png]
                                    [--triangle-edge-per-l 1.7320508]   # 1.0: Table II's l read as the edge
+    python -m squid.tunnels.report --articulated [--out docs/figures/articulated_postures.png]
+        # static articulated passability (squid/tunnels/articulated.py): share of each band passable
 """
 
 from __future__ import annotations
@@ -145,11 +147,20 @@ def main(argv=None) -> None:
     """Print the passability table and write the cross-section figure."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--margin", type=float, default=DEFAULT_MARGIN, help="envelope margin (m)")
-    parser.add_argument("--out", default="docs/figures/tunnel_cross_sections.png", help="PNG path")
+    parser.add_argument("--out", default=None, help="PNG path (default docs/figures/tunnel_cross_sections.png, "
+                        "with --articulated docs/figures/articulated_postures.png)")
+    parser.add_argument("--articulated", action="store_true",
+                        help="static articulated passability (hip roll, folded legs) instead of the envelope box")
     parser.add_argument("--triangle-edge-per-l", type=float, default=TRIANGLE_EDGE_PER_L,
                         help="triangle edge per unit of Table II's l (default sqrt(3); 1.0: l is the edge)")
     args = parser.parse_args(argv)
     ratio = args.triangle_edge_per_l
+    if args.articulated:
+        from .articulated import articulated_report
+
+        articulated_report(args.margin, ratio, args.out or "docs/figures/articulated_postures.png")
+        return
+    args.out = args.out or "docs/figures/tunnel_cross_sections.png"
     print(f"Go2 crouched envelope {GO2_CROUCH_WIDTH} m wide x {GO2_CROUCH_HEIGHT} m tall, margin {args.margin} m; "
           f"triangle edge = {ratio:.4f} * l")
     print(f"{'class':<12}{'band':<8}{'clearance min..max (m)':>24}  passable")
