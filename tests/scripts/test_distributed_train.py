@@ -8,7 +8,11 @@ import torch
 
 
 def test_two_rank_ppo_writes_one_run_and_keeps_ranks_in_sync(tmp_path, smoke):
-    """Rank 0 alone writes the run; after training both ranks hold the same actor (all-reduced gradients)."""
+    """Rank 0 alone writes the run; after training both ranks hold the same actor (all-reduced gradients).
+
+    Once aborted (rank 1 SIGABRT at exit) before the process group was torn down at the end of training; since
+    then 30 of 30 runs in a row passed beside a CPU hog (2026-12-17, docs/MULTI_GPU.md).
+    """
     dump = tmp_path / "dump"
     dump.mkdir()
     cmd = [sys.executable, "-m", "torch.distributed.run", "--nproc_per_node=2", "--master_port=29533",
