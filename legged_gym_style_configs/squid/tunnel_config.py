@@ -38,6 +38,11 @@ class TunnelRobotCfg(Go2FlatCfg):
         spawn_height = 0.34  # [m] base above the floor, lowered where the ceiling is lower
         exit_margin = 0.3  # [m] the course counts as passed when progress reaches length - exit_margin
         max_init_level = 1  # envs start on rows 0..max_init_level
+        # the curriculum's top row per class (Table I's d), below DIFFICULTY_MAX where the static articulated
+        # passability study (docs/TUNNELS.md) finds no posture that fits: circle r >= 0.17 m (smallest passable
+        # 0.169 m), triangle l >= 0.315 m (edge 0.546 m; 0.539 m passes at every rotation). Evaluation bands keep
+        # Table II's full ranges.
+        max_difficulty = {"circle": 1.4, "triangle": 1.65}
         centerline_points = 160  # resampled points per course for progress and heading
         max_lateral_error = 1.0  # [m] beyond this from the centerline an env has left its tunnel
         scenario = ""  # a real-world scenario of squid.tunnels.SCENARIOS ("real_circle", "real_triangle",

@@ -70,10 +70,13 @@ def make_grid(
     bands: tuple[str, ...] | None = None,
     spacing: float = 1.0,
     options: CourseOptions | None = None,
+    max_difficulty: dict[str, float] | None = None,
 ) -> TunnelGrid:
-    """Generate a grid of courses: row i at difficulty d_max i / (rows - 1), or at ``bands[i]``.
+    """Generate a grid of courses: row i at difficulty d_top i / (rows - 1), or at ``bands[i]``.
 
-    Columns cycle over ``tunnel_classes``; ``spacing`` (m) is the free space between courses.
+    Columns cycle over ``tunnel_classes``; ``spacing`` (m) is the free space between courses. ``d_top`` is the
+    class's ``DIFFICULTY_MAX`` or, when ``max_difficulty`` names the class, that lower value (training: stop
+    the curriculum where the articulated passability study finds the sections impassable).
     """
     classes = (tunnel_classes,) if isinstance(tunnel_classes, str) else tuple(tunnel_classes)
     if not classes:
@@ -89,6 +92,12 @@ def make_grid(
     if not isinstance(spacing, (int, float, np.number)) or not np.isfinite(spacing) or not 0.0 <= spacing <= 100.0:
         raise ValueError(f"spacing={spacing!r} m is outside the allowed range [0, 100] (overlapping or non-finite "
                          "courses)")
+    top = dict(dif.DIFFICULTY_MAX)
+    for cls, d_top in (max_difficulty or {}).items():
+        check_tunnel_class(cls)
+        if not isinstance(d_top, (int, float)) or not 0.0 < d_top <= dif.DIFFICULTY_MAX[cls]:
+            raise ValueError(f"max_difficulty[{cls!r}]={d_top!r} is outside (0, {dif.DIFFICULTY_MAX[cls]}]")
+        top[cls] = float(d_top)
     courses, class_index, difficulty = [], np.zeros((num_rows, num_cols), int), np.full((num_rows, num_cols), np.nan)
     for i in range(num_rows):
         row = []
@@ -96,7 +105,7 @@ def make_grid(
             cls = classes[j % len(classes)]
             course_seed = int(np.random.SeedSequence([seed, i, j]).generate_state(1)[0])
             if bands is None:
-                d = dif.DIFFICULTY_MAX[cls] * (i / (num_rows - 1) if num_rows > 1 else 1.0)
+                d = top[cls] * (i / (num_rows - 1) if num_rows > 1 else 1.0)
                 row.append(make_course(cls, difficulty=d, seed=course_seed, num_blocks=num_blocks, options=options))
                 difficulty[i, j] = d
             else:

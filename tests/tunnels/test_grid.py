@@ -76,3 +76,13 @@ def test_tunnels_never_import_the_simulator():
 def test_grid_refuses_a_negative_or_nonfinite_spacing(spacing):
     with pytest.raises(ValueError, match="spacing="):
         make_grid(("circle",), num_rows=1, num_cols=2, spacing=spacing)
+
+
+def test_max_difficulty_caps_the_top_row_of_a_class_only():
+    grid = make_grid(("circle", "gap"), num_rows=3, num_cols=2, num_blocks=2, seed=0, max_difficulty={"circle": 1.4})
+    np.testing.assert_allclose(grid.difficulty[:, 0], [0.0, 0.7, 1.4])  # circle column
+    np.testing.assert_allclose(grid.difficulty[:, 1], [0.0, DIFFICULTY_MAX["gap"] / 2, DIFFICULTY_MAX["gap"]])
+    radii = [b["radius"] for b in grid.courses[2][0].params]
+    assert min(radii) >= 0.24 - 0.05 * 1.4 - 1e-9  # no block harder than the cap
+    with pytest.raises(ValueError, match=r"max_difficulty\['circle'\]=3.0"):
+        make_grid(("circle",), num_rows=2, num_cols=1, max_difficulty={"circle": 3.0})

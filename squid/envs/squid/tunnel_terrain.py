@@ -101,6 +101,7 @@ class TunnelTerrain:
             self.grid = make_grid(
                 classes, num_rows=int(tcfg.num_rows), num_cols=int(tcfg.num_cols), num_blocks=int(tcfg.num_blocks),
                 seed=int(tcfg.seed), spacing=float(tcfg.spacing), bands=bands, options=options,
+                max_difficulty=dict(getattr(tcfg, "max_difficulty", {}) or {}),
             )
         self.stance_half_width = float(tcfg.stance_half_width)
         self.collision = tcfg.collision
