@@ -1,0 +1,90 @@
+"""Sim-to-sim check: run a committed run's exported policy in plain MuJoCo (CPU) on the protocol's courses.
+
+    python squid/scripts/sim2sim.py --load_run logs/squid_circle/<run> --tunnel circle --band low --trials 10 \
+        [--seed 0] [--save run.rrd] [--protocol_trials 50 --protocol_bands low medium high] [--max_steps N]
+
+Prints per-trial lines and a table of success, the 80 % rule, completion time, collisions and energy per metre
+(squid.eval.metrics); ``--json`` writes the summary and the per-trial records. docs/SIM2SIM.md.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+
+sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)))))
+
+import numpy as np  # noqa: E402
+
+from squid.sim2sim.evaluate import format_table, protocol_env_cfg, run_trials, summary, trial_specs  # noqa: E402
+from squid.sim2sim.policy import load_exported  # noqa: E402
+
+
+def rerun_recorder(path: str):
+    """Return a recorder factory logging the course mesh, the base path and the robot geoms to a .rrd file."""
+    import rerun as rr
+
+    rr.init("squid_sim2sim")
+    rr.save(path)
+
+    def factory(spec):
+        root = f"trial_{spec.trial}"
+        mesh = spec.course.mesh
+        rr.log(f"{root}/course", rr.Mesh3D(vertex_positions=np.asarray(mesh.vertices, np.float32),
+                                           triangle_indices=np.asarray(mesh.faces, np.uint32)), static=True)
+        path_pts = []
+
+        def record(trial):
+            rr.set_time("step", sequence=trial.episode_length)
+            path_pts.append(trial.base_pos.copy())
+            geoms = trial.scene.robot_geoms
+            rr.log(f"{root}/robot", rr.Points3D(trial.d.geom_xpos[geoms], radii=0.02))
+            rr.log(f"{root}/base_path", rr.LineStrips3D([np.asarray(path_pts)]))
+            rr.log(f"{root}/progress", rr.Scalars(trial.progress))
+            if getattr(trial, "depth_m", None) is not None:
+                rr.log(f"{root}/depth", rr.DepthImage(trial.depth_m.astype(np.float32), meter=1.0))
+
+        return record
+
+    return factory
+
+
+def main(argv=None) -> dict:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--load_run", required=True, help="run folder (config.json + model_<it>.pt)")
+    ap.add_argument("--checkpoint", default=None, help="a model_<it>.pt path (default: the run's latest)")
+    ap.add_argument("--tunnel", required=True, choices=["triangle", "circle", "half_circle", "gap"])
+    ap.add_argument("--band", default="low", choices=["low", "medium", "high"])
+    ap.add_argument("--trials", type=int, default=10)
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--protocol_trials", type=int, default=None,
+                    help="trials per band of the Newton evaluation to match (courses, speeds, draws); default --trials")
+    ap.add_argument("--protocol_bands", nargs="+", default=None, help="bands of that evaluation; default --band")
+    ap.add_argument("--max_steps", type=int, default=None, help="cut each trial after this many policy steps")
+    ap.add_argument("--export_dir", default=None, help="where to write the TorchScript export (default: a temp dir)")
+    ap.add_argument("--save", default=None, help="write a rerun recording (.rrd)")
+    ap.add_argument("--json", default=None, help="write the summary and per-trial records as JSON")
+    ap.add_argument("--label", default=None)
+    args = ap.parse_args(argv)
+
+    policy, config = load_exported(args.load_run, args.export_dir, args.checkpoint)
+    env_cfg = protocol_env_cfg(config)
+    label = args.label or "/".join(os.path.normpath(args.load_run).split(os.sep)[-2:])
+    print(f"[sim2sim] {label}: {policy.kind} policy {policy.path}, {args.tunnel} {args.band}, {args.trials} trials")
+    specs = trial_specs(env_cfg, args.tunnel, args.band, args.trials, args.seed, args.protocol_trials, args.protocol_bands)
+    rec = rerun_recorder(args.save) if args.save else None
+    trials = run_trials(policy, env_cfg, specs, args.max_steps, rec)
+    row = summary(trials)
+    row.update(policy=label, tunnel_class=args.tunnel, band=args.band)
+    print(format_table([row]))
+    if args.json:
+        with open(args.json, "w") as f:
+            json.dump({"summary": row, "args": vars(args),
+                       "trials": {k: v.tolist() for k, v in trials.items()}}, f, indent=1, default=str)
+    return {"summary": row, "trials": trials}
+
+
+if __name__ == "__main__":
+    main()
