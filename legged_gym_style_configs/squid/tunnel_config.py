@@ -96,6 +96,10 @@ class TunnelRobotCfg(Go2FlatCfg):
             progress = 1.0  # [per m/s] new ground along the centreline (not in Table III; docs/DESIGN.md)
 
         only_positive_rewards = True
+        # per tunnel class, body-name substrings whose contacts cost no collision reward (they still count as
+        # collisions in the metrics): on a rotated triangle's inclined or V-shaped floor the feet-adjacent calves
+        # touch the floor at every step of a gait, and the collision term paid for standing still (docs/DESIGN.md)
+        collision_ignore_by_class = {"triangle": ["calf"]}
 
     class sim(Go2FlatCfg.sim):
         ground_plane = False  # the courses carry their own floors
@@ -107,11 +111,6 @@ class TriangleCfg(TunnelRobotCfg):
     class tunnel(TunnelRobotCfg.tunnel):
         tunnel_classes = ["triangle"]
 
-    class rewards(TunnelRobotCfg.rewards):
-        # calf contacts cost no reward (they still count as collisions in the metrics): on a rotated triangle's
-        # inclined or V-shaped floor the feet-adjacent calves touch the floor at every step of a gait, and the
-        # collision term paid for standing still (docs/DESIGN.md)
-        collision_ignore = ["calf"]
 
 
 class CircleCfg(TunnelRobotCfg):

@@ -44,6 +44,11 @@ def pd_torque_kernel(
     abs_torque_dt[w, j] = abs_torque_dt[w, j] + wp.abs(tau) * dt
 
 
+def shape_mask(labels: list[str], names: list[str]) -> np.ndarray:
+    """Return, per robot shape (its body label), whether its body's name contains any of ``names``."""
+    return np.array([_match(lbl, names) for lbl in labels], dtype=bool)
+
+
 def _match(label: str, names: list[str]) -> bool:
     """Tell whether the last path element of a Newton label contains any of the given substrings."""
     leaf = label.split("/")[-1]
@@ -225,6 +230,7 @@ class NewtonScene:
         # contacts of these still count as collisions (metrics) but cost no reward (rewards.collision_ignore)
         ignore = list(getattr(cfg.rewards, "collision_ignore", []))
         self.shape_is_reward_ignored = np.array([_match(b.body_label[s], ignore) for s in shape_body])
+        self.shape_body_labels = [b.body_label[s] for s in shape_body]  # per robot shape, for later masks
         self.shape_is_terminal = np.array(
             [_match(b.body_label[s], cfg.asset.terminate_after_contacts_on) for s in shape_body]
         )

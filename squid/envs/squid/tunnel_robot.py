@@ -90,6 +90,16 @@ class TunnelRobot(LeggedRobot):
         self.wall_touching = torch.zeros(n, len(self.penalised_shapes), dtype=torch.bool, device=self.device)
         self.success_buf = torch.zeros(n, dtype=torch.bool, device=self.device)
         self.termination_reasons["left_tunnel"] = torch.zeros_like(self.reset_buf)
+        # per-class collision-reward exemptions (rewards.collision_ignore_by_class): an env's class is fixed by its
+        # column, so the (N, S) mask is built once; mixed grids (student, V-RL, squid_experts) get each class's
+        by_class = dict(getattr(self.cfg.rewards, "collision_ignore_by_class", {}) or {})
+        if by_class:
+            from squid.envs.base.newton_scene import shape_mask
+
+            labels = self.scene.shape_body_labels
+            ignored = torch.stack([torch.tensor(shape_mask(labels, list(by_class.get(c, [])))) for c in
+                                   self.terrain.class_names]).to(self.device)  # (classes, S)
+            self.rewarded_collision_shapes = self.rewarded_collision_shapes & ~ignored[self.tunnel_class]
         self.metrics = TunnelMetrics(self.terrain.class_names, n, self.device)
         self.metrics.restrict_to(torch.unique(self.terrain.class_index).tolist())
         self.body_term_shapes = self.terminal_shapes

@@ -216,6 +216,13 @@ def test_class_labels_match_the_courses_in_a_mixed_grid():
         course = env.terrain.grid.courses[int(env.levels[i])][int(env.cols[i])]
         assert TUNNEL_CLASSES[int(labels[i])] == course.tunnel_class
     assert sorted(TUNNEL_CLASSES[int(c)] for c in labels) == sorted(TUNNEL_CLASSES)
+    # the triangle's calves cost no collision reward (rewards.collision_ignore_by_class); every other class keeps them
+    calf = torch.tensor(["calf" in lbl.split("/")[-1] for lbl in env.scene.shape_body_labels])
+    assert calf.any()
+    for i in range(env.num_envs):
+        rewarded = env.rewarded_collision_shapes[i].cpu()
+        is_triangle = TUNNEL_CLASSES[int(labels[i])] == "triangle"
+        assert not rewarded[calf].any() if is_triangle else torch.equal(rewarded, env.penalised_shapes.cpu())
 
 
 def test_spawn_rolls_to_a_floor_tilted_across_the_tunnel():
