@@ -136,6 +136,16 @@ class MixedCfg(TunnelRobotCfg):
         num_cols = 8
 
 
+class ExpertsCfg(MixedCfg):
+    """Every expert in one process (``train.py --task=squid_experts``): one PPO learner per class on one env."""
+
+    class env(MixedCfg.env):
+        num_envs = 16384  # all classes together: 4096 per class, as each expert's own task
+
+    class tunnel(MixedCfg.tunnel):
+        num_cols = 16  # 4 course variants per class, as each expert's own grid
+
+
 class TunnelRobotCfgPPO(Go2FlatCfgPPO):
     class runner(Go2FlatCfgPPO.runner):
         experiment_name = "squid_circle"

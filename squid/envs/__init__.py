@@ -26,6 +26,8 @@ task_registry.register("squid_circle", _TUNNEL_ENV, _tc.CircleCfg, _tc.ppo_cfg("
 task_registry.register("squid_half_circle", _TUNNEL_ENV, _tc.HalfCircleCfg, _tc.ppo_cfg("squid_half_circle"))
 task_registry.register("squid_gap", _TUNNEL_ENV, _tc.GapCfg, _tc.ppo_cfg("squid_gap"))
 task_registry.register("squid_mixed", _TUNNEL_ENV, _tc.MixedCfg, _tc.ppo_cfg("squid_mixed"))
+# every expert in one process (squid/rl/multi_expert.py): writes squid_<class> runs, one per class
+task_registry.register("squid_experts", _TUNNEL_ENV, _tc.ExpertsCfg, _tc.ppo_cfg("squid_experts"))
 # V-RL baseline: one PPO agent on all four classes with the teacher observation space
 task_registry.register("squid_vrl", _TUNNEL_ENV, _tc.MixedCfg, _tc.ppo_cfg("squid_vrl"))
 task_registry.register("go2_posture", _lazy_env("squid.envs.posture.posture_robot", "PostureRobot"), *__import__("legged_gym_style_configs.go2.go2_posture_config", fromlist=["TASK"]).TASK)

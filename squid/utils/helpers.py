@@ -139,10 +139,15 @@ def removed_if_no_checkpoint(run_dir: str | None):
     try:
         yield
     except BaseException:
-        if run_dir and os.path.isdir(run_dir) and not glob.glob(os.path.join(run_dir, "model_*.pt")):
-            shutil.rmtree(run_dir, ignore_errors=True)
-            print(f"[squid] removed {run_dir}: the run failed before its first checkpoint")
+        discard_run_without_checkpoint(run_dir)
         raise
+
+
+def discard_run_without_checkpoint(run_dir: str | None) -> None:
+    """Remove a run folder that holds no ``model_<it>.pt`` (a start that failed), saying so."""
+    if run_dir and os.path.isdir(run_dir) and not glob.glob(os.path.join(run_dir, "model_*.pt")):
+        shutil.rmtree(run_dir, ignore_errors=True)
+        print(f"[squid] removed {run_dir}: the run failed before its first checkpoint")
 
 
 def find_run(experiment: str, load_run=-1) -> str:

@@ -47,6 +47,10 @@ def train(args) -> str:
 
     from squid.envs import task_registry
 
+    if args.task == "squid_experts":  # every expert in one process, one run folder per class
+        from squid.rl.multi_expert import train_experts
+
+        return ", ".join(train_experts(args))
     env_cfg, train_cfg = task_registry.get_cfgs(args.task)
     apply_args(env_cfg, train_cfg, args)
     r = train_cfg.runner
