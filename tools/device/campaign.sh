@@ -6,6 +6,8 @@
 set -u
 budget=${1:-360}
 limit=${HARD_LIMIT:-$(( budget + 200 < 570 ? budget + 200 : 570 ))}
+# EXPERTS_ONE=1: the four experts in one process (train.py --task=squid_experts, 4096 envs per class)
+if [ "${EXPERTS_ONE:-0}" = 1 ]; then export TASKS=${TASKS:-"squid_experts:16384"}; fi
 export TASKS=${TASKS:-"squid_circle:4096 squid_triangle:4096 squid_half_circle:2048 squid_gap:2048"}
 # the distillation picks its teachers first; the trainings' new run folders appear later (latest_run skips
 # folders without a checkpoint anyway)

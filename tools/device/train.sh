@@ -14,6 +14,8 @@ for tn in $tasks; do
   task=${tn%%:*}; n=${tn##*:}
   flags=""
   if [ "${RESUME:-0}" = 1 ] && [ -n "$(latest_run $task)" ]; then flags="--resume --load_run $(basename $(latest_run $task))"; fi
+  # squid_experts (every expert in one process) resumes each class's latest run itself
+  [ "$task" = squid_experts ] && [ "${RESUME:-0}" = 1 ] && flags="--resume"
   # the hard limit (default: budget + 200 s, at most 570 s) keeps the call inside the 600 s a call may run when a
   # cold build runs long; a checkpoint every 50 iterations means a killed run still brings something back
   timeout -s INT ${HARD_LIMIT:-$(( budget + 200 < 570 ? budget + 200 : 570 ))} python3 squid/scripts/train.py --task=$task --num_envs $n \
@@ -21,6 +23,6 @@ for tn in $tasks; do
 done
 wait
 for f in "$SQUID_LOGS_DIR"/train_*.log; do echo "== $f"; grep -E "Learning iteration|time budget|Error|error" "$f" | tail -2; done
-bring_back train $(for tn in $tasks; do echo ${tn%%:*}; done)
+bring_back train $(for tn in $tasks; do t=${tn%%:*}; [ $t = squid_experts ] && t="squid_triangle squid_circle squid_half_circle squid_gap"; echo $t; done)
 [ "${SAVE_CACHE:-1}" = 1 ] && save_kernel_cache  # SAVE_CACHE=0 when a later step of the call needs the file slot
 ls -la "$OUT"
