@@ -19,7 +19,7 @@ from squid.eval.report import TRIAL_FIELDS, concat, write_report
 
 STR_FIELDS = ("policy", "tunnel_class", "band")
 INT_FIELDS = ("trial", "col", "reason", "num_blocks", "steps")  # reason: failure code (REASON_NAMES index)
-BOOL_FIELDS = ("success", "failed", "timeout", "truncated")  # written as 0/1
+BOOL_FIELDS = ("success", "failed", "timeout", "truncated", "passable")  # written as 0/1
 KEY_FIELDS = ("policy", "tunnel_class", "band", "trial")  # identifies a trial across folders
 
 

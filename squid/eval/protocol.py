@@ -174,6 +174,20 @@ def run_episodes(env, actor, max_steps: int | None = None, check_every: int = 10
     return out
 
 
+def course_marks(env, rows: np.ndarray, cols: np.ndarray) -> np.ndarray:
+    """Return, per trial, whether its course admits a static Go2 posture in every block (articulated study).
+
+    Impassable courses stay in the evaluation and score 0 (paper-spec.md); the mark says which they are.
+    """
+    from squid.tunnels.articulated import course_passable
+
+    grid = env.terrain.grid
+    cache = {}
+    for r, c in set(zip(rows.tolist(), cols.tolist())):
+        cache[(r, c)] = course_passable(grid.courses[r][c])
+    return np.array([cache[(r, c)] for r, c in zip(rows.tolist(), cols.tolist())], dtype=bool)
+
+
 def run_class(policy, tunnel_class: str, protocol: Protocol, on_env=None) -> dict[str, np.ndarray]:
     """Evaluate one policy on one class over all bands; return per-trial arrays (one entry per trial)."""
     from squid.eval.policies import make_kind
@@ -193,7 +207,8 @@ def run_class(policy, tunnel_class: str, protocol: Protocol, on_env=None) -> dic
             on_env(env, actor)
         rec = run_episodes(env, actor, protocol.max_steps)
         rec.update(band=np.array([layout.bands[r] for r in layout.row[sl]]), trial=layout.trial[sl],
-                   col=layout.col[sl], speed=layout.speed[sl], num_blocks=np.full(sl.stop - sl.start, protocol.num_blocks))
+                   col=layout.col[sl], speed=layout.speed[sl], num_blocks=np.full(sl.stop - sl.start, protocol.num_blocks),
+                   passable=course_marks(env, layout.row[sl], layout.col[sl]))
         parts.append(rec)
         del env
     out = {k: np.concatenate([p[k] for p in parts]) for k in parts[0]}

@@ -13,7 +13,8 @@ from squid.eval.stats import bootstrap_mean, bootstrap_ratio, wilson
 from squid.tunnels import BANDS, TUNNEL_CLASSES
 
 TRIAL_FIELDS = ("policy", "tunnel_class", "band", "trial", "col", "speed", "success", "failed", "reason", "timeout",
-                "truncated", "time", "progress", "start", "course_length", "num_blocks", "collisions", "energy", "steps")
+                "truncated", "time", "progress", "start", "course_length", "num_blocks", "collisions", "energy", "steps",
+                "passable")
 REASON_NAMES = ("none", "contact", "orientation", "left_tunnel")
 
 
@@ -47,6 +48,8 @@ def summarize(trials: dict[str, np.ndarray], seed: int = 0) -> list[dict]:
         reasons = np.asarray(trials["reason"][sel], dtype=int)
         for k, r in enumerate(REASON_NAMES[1:], start=1):
             row[f"fail_{r}"] = int((reasons == k).sum())
+        if "passable" in trials:  # share of the cell's courses that admit a static Go2 posture (articulated study)
+            row["passable"] = float(np.asarray(trials["passable"][sel], bool).mean())
         row["timeouts"] = int(np.asarray(trials["timeout"][sel], bool).sum())
         row["truncated"] = int(np.asarray(trials["truncated"][sel], bool).sum())
         rows.append(row)
@@ -111,6 +114,10 @@ def markdown(rows: list[dict], pooled: list[dict], meta: dict) -> str:
               "travelled); 95 % intervals in brackets: Wilson for rates, seeded bootstrap over trials otherwise.", "",
               "| policy | class | band | n | success % | RW success % | time/segment [s] | collisions/m | energy/m [J/m] "
               "| failures (contact/tilt/left) | time-outs |", "|---|---|---|---|---|---|---|---|---|---|---|"]
+    marked = any("passable" in r for r in rows)
+    if marked:  # the static articulated passability of each cell's courses (docs/TUNNELS.md)
+        lines[-2] += " passable courses % |"
+        lines[-1] += "---|"
     for r in rows:
         lines.append(
             f"| {r['policy']} | {r['tunnel_class']} | {r['band']} | {r['trials']} "
@@ -119,7 +126,8 @@ def markdown(rows: list[dict], pooled: list[dict], meta: dict) -> str:
             f"| {_fmt(r['time_per_segment'], r['time_per_segment_lo'], r['time_per_segment_hi'])} "
             f"| {_fmt(r['collisions_per_m'], r['collisions_per_m_lo'], r['collisions_per_m_hi'])} "
             f"| {_fmt(r['energy_per_m'], r['energy_per_m_lo'], r['energy_per_m_hi'], digits=0)} "
-            f"| {r['fail_contact']}/{r['fail_orientation']}/{r['fail_left_tunnel']} | {r['timeouts']} |")
+            f"| {r['fail_contact']}/{r['fail_orientation']}/{r['fail_left_tunnel']} | {r['timeouts']} |"
+            + ((f" {100 * r['passable']:.0f} |" if "passable" in r else " - |") if marked else ""))
     lines += ["", "## Success over all cells", "", "| policy | trials | success % |", "|---|---|---|"]
     lines += [f"| {p['policy']} | {p['trials']} | {_fmt(p['success'], p['success_lo'], p['success_hi'], pct=True)} |"
               for p in pooled]

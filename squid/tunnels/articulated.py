@@ -402,6 +402,33 @@ def articulated_band_profiles(tunnel_class: str, band: str, edge_per_l: float | 
     return [make_profile(tunnel_class, **dict(zip(names, values))) for values in zip(*ranges.values())]
 
 
+# block parameters of course.params that are not cross-section parameters
+_BLOCK_KEYS = ("block", "tunnel_class", "difficulty", "band", "slope_deg", "turn_after_deg", "s_start", "s_end")
+
+
+@functools.lru_cache(maxsize=4096)
+def _section_passes(tunnel_class: str, params: tuple, margin: float) -> bool:
+    from .profiles import make_profile
+
+    return bool(articulated_passability(make_profile(tunnel_class, **dict(params)), margin=margin).passable)
+
+
+def course_passable(course, margin: float = DEFAULT_MARGIN) -> bool:
+    """Return whether every block's cross-section of a course admits a static Go2 posture (see the module doc).
+
+    Slopes, bends and the blending passages are not checked (a passage is never narrower than its wider
+    neighbour, docs/TUNNELS.md). A triangle block is checked by its ``edge`` (metres), not by ``l``.
+    """
+    for block in course.params:
+        params = {k: v for k, v in block.items() if k not in _BLOCK_KEYS}
+        if block["tunnel_class"] == "triangle":
+            params.pop("l", None)
+        key = tuple(sorted((k, round(float(v), 4)) for k, v in params.items()))
+        if not _section_passes(block["tunnel_class"], key, float(margin)):
+            return False
+    return True
+
+
 def smallest_passable(make, lo: float, hi: float, margin: float = DEFAULT_MARGIN, tol: float = 0.002) -> float:
     """Return the smallest size in [lo, hi] (m) whose sections ``make(size)`` all pass, by bisection.
 

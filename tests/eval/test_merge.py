@@ -24,7 +24,7 @@ def _trials(cls):
             "time": np.where(ok, 9.25, 4.5), "progress": np.where(ok, 5.4, np.tile([1.2, 2.4, 3.125], 2)),
             "start": np.full(n, 0.4), "course_length": np.full(n, 5.6), "num_blocks": np.full(n, 3, dtype=np.int64),
             "collisions": np.arange(n, dtype=float) * 1.5, "energy": np.linspace(80.0, 130.0, n),
-            "steps": np.full(n, 450, dtype=np.int64)}
+            "steps": np.full(n, 450, dtype=np.int64), "passable": np.array([1, 1, 0, 1, 1, 0], bool)}
 
 
 @pytest.fixture
@@ -96,3 +96,14 @@ def test_checkpoints_are_shown_as_the_repo_names_them(tmp_path, monkeypatch):
     monkeypatch.setenv("SQUID_LOGS_DIR", str(tmp_path / "squid_logs"))  # the GPU machine's logs root
     assert _shown(str(tmp_path / "squid_logs" / "squid_gap" / "r" / "model_3.pt")) == "logs/squid_gap/r/model_3.pt"
     assert _shown(str(tmp_path / "elsewhere.pt")) == str(tmp_path / "elsewhere.pt")
+
+
+def test_the_passable_mark_reaches_the_results_table(tmp_path):
+    t = _trials("circle")
+    write_report(str(tmp_path), t, {"name": "t"})
+    rows = summarize(t)
+    for r in rows:
+        sel = (t["policy"] == r["policy"]) & (t["band"] == r["band"])
+        assert r["passable"] == pytest.approx(t["passable"][sel].mean())
+    text = (tmp_path / "results.md").read_text()
+    assert "passable courses % |" in text

@@ -106,3 +106,15 @@ def test_circle_smaller_than_trunk_is_impassable():
 def test_low_band_circle_is_passable():
     fit = articulated_passability(CircleProfile(radius=0.23), MARGIN)
     assert fit.passable and fit.clearance >= MARGIN - 1e-9
+
+
+def test_course_marks_follow_the_sections_of_every_block():
+    """A low-band circle course passes; a high-band one (r 0.12-0.18 m, below the smallest passable 0.169 m at
+    its hardest block) does not; a fixed course is judged by its own block."""
+    from squid.tunnels import make_course, make_fixed_course
+    from squid.tunnels.articulated import course_passable
+
+    assert course_passable(make_course("circle", band="low", seed=0, num_blocks=3))
+    assert not course_passable(make_course("circle", band="high", seed=0, num_blocks=3))
+    assert course_passable(make_fixed_course("circle", [{"radius": 0.20}]))
+    assert not course_passable(make_fixed_course("circle", [{"radius": 0.15}]))
