@@ -15,6 +15,7 @@ import numpy as np
 import trimesh
 
 from squid.tunnels import CourseOptions, make_course
+from squid.tunnels.walkway import walkway
 
 
 def trial_course(tunnel_class: str, band: str, seed: int, col: int, row: int = 0, num_blocks: int = 3,
@@ -96,32 +97,9 @@ def course_data(course, centerline_points: int = 160, stance_half_width: float =
     mesh = course.mesh.copy()
     cl = course.centerline
     s = np.linspace(0.0, course.length, int(centerline_points))
-    p, t = cl.sample(s)
-    lateral = np.stack([np.interp(s, cl.s, cl.lateral[:, k]) for k in range(3)], axis=1)
-    lateral /= np.linalg.norm(lateral, axis=1, keepdims=True)
+    _, t = cl.sample(s)
     floor_c = np.interp(s, cl.s, course.floor_height)
-    height = np.interp(s, cl.s, course.ceiling_height) - floor_c
-    mid = floor_c + 0.5 * height
-    offsets = np.linspace(-0.6, 0.6, 49)
-    inside = np.zeros((len(s), len(offsets)), dtype=bool)
-    for frac in (0.25, 0.5, 0.75):
-        grid = p[:, None, :] + offsets[None, :, None] * lateral[:, None, :]
-        grid[..., 2] = (floor_c + frac * height)[:, None]
-        inside |= np.isfinite(first_hit_z(mesh, grid.reshape(-1, 3), -1.0).reshape(len(s), len(offsets)))
-    lo = np.where(inside.any(1), np.where(inside, offsets, np.inf).min(1), 0.0)
-    hi = np.where(inside.any(1), np.where(inside, offsets, -np.inf).max(1), 0.0)
-    walk = p + (0.5 * (lo + hi))[:, None] * lateral
-    sides = []
-    for side in (1.0, -1.0):
-        feet = walk + side * stance_half_width * lateral
-        feet[:, 2] = mid
-        z = first_hit_z(mesh, feet, -1.0)
-        sides.append(np.where(np.isfinite(z), z, floor_c))
-    up = walk.copy()
-    up[:, 2] = mid
-    ceil = first_hit_z(mesh, up, 1.0)
-    ceil = np.where(np.isfinite(ceil), ceil, np.interp(s, cl.s, course.ceiling_height))
-    left, right = sides
+    walk, left, right, ceil = walkway(course, s, stance_half_width, lambda o, d: first_hit_z(mesh, o, d))
     floor = np.maximum(floor_c, np.maximum(left, right)) + offset[2]
     roll = np.clip(np.arctan2(left - right, 2.0 * stance_half_width), -0.7, 0.7)
     floor_mid = np.maximum(floor_c, 0.5 * (left + right)) + offset[2]

@@ -17,6 +17,7 @@ import warp as wp
 import newton
 from squid.tunnels import TUNNEL_CLASSES, CourseOptions, make_grid, make_scenario_grid
 from squid.tunnels.difficulty import BANDS, band_of
+from squid.tunnels.walkway import walkway
 
 
 def oriented_boxes(vertices: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -164,43 +165,8 @@ class TunnelTerrain:
                 "floor": pick(self.cl_floor_mid), "height": torch.clamp(room - 0.08, max=max_height)}
 
     def _walkway(self, course, s: np.ndarray):
-        """Return the walkway along ``s`` [course frame]: points, footholds' floor z (left, right) and ceiling z.
-
-        The walkway runs over the middle of the floor's lateral span, found by downward rays across the
-        tunnel (a ray counts only if it starts inside: its first hit is a floor face pointing up). For
-        symmetric sections it is the centreline; in a rotated triangle it moves onto the middle of the tilted
-        floor edge instead of the lowest vertex. Curved or tilted floors rise towards the walls, so spawning at
-        the centreline floor height would put feet inside the wall: the spawn uses the footholds instead.
-        """
-        cl = course.centerline
-        p, _ = cl.sample(s)
-        lateral = np.stack([np.interp(s, cl.s, cl.lateral[:, k]) for k in range(3)], axis=1)
-        lateral /= np.linalg.norm(lateral, axis=1, keepdims=True)
-        floor_c = np.interp(s, cl.s, course.floor_height)
-        height = np.interp(s, cl.s, course.ceiling_height) - floor_c
-        mid = floor_c + 0.5 * height
-        offsets = np.linspace(-0.6, 0.6, 49)
-        inside = np.zeros((len(s), len(offsets)), dtype=bool)
-        for frac in (0.25, 0.5, 0.75):  # several heights: a tilted section is widest at different heights
-            grid = p[:, None, :] + offsets[None, :, None] * lateral[:, None, :]
-            grid[..., 2] = (floor_c + frac * height)[:, None]
-            hit = self._first_hit(course, grid.reshape(-1, 3), -1.0).reshape(len(s), len(offsets))
-            inside |= np.isfinite(hit)
-        lo = np.where(inside.any(1), np.where(inside, offsets, np.inf).min(1), 0.0)
-        hi = np.where(inside.any(1), np.where(inside, offsets, -np.inf).max(1), 0.0)
-        shift = 0.5 * (lo + hi)
-        walk = p + shift[:, None] * lateral
-        sides = []
-        for side in (1.0, -1.0):  # left (+lateral) first
-            feet = walk + side * self.stance_half_width * lateral
-            feet[:, 2] = mid
-            z = self._first_hit(course, feet, -1.0)
-            sides.append(np.where(np.isfinite(z), z, floor_c))  # an open side (gap void): the centre floor
-        up = walk.copy()
-        up[:, 2] = mid
-        ceiling = self._first_hit(course, up, 1.0)
-        ceiling = np.where(np.isfinite(ceiling), ceiling, np.interp(s, cl.s, course.ceiling_height))
-        return walk, sides[0], sides[1], ceiling
+        """Return the walkway along ``s`` [course frame] (``squid.tunnels.walkway``, cast with Warp)."""
+        return walkway(course, s, self.stance_half_width, lambda o, d: self._first_hit(course, o, d))
 
     def _first_hit(self, course, origins: np.ndarray, direction: float) -> np.ndarray:
         """Return the z of each vertical ray's first hit on an inner face seen from inside (nan otherwise).
