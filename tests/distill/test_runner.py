@@ -2,6 +2,7 @@
 
 import os
 
+import pytest
 import torch
 from distill_helpers import DummyTunnelEnv, small_cfg
 from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
@@ -49,7 +50,9 @@ def test_checkpoint_round_trip_and_resume(logs, tmp_path):
     assert second.current_learning_iteration == 1
     second.learn(1)  # continues the iteration count
     assert os.path.isfile(str(tmp_path / "b" / "model_1.pt"))
-    assert second.alg.beta == second.alg.beta_schedule(1)
+    # iteration 1 was driven by the beta checkpointed after iteration 0 (the "error" schedule carries a state)
+    saved_beta = torch.load(ckpt, weights_only=True)["beta_state"]["value"]
+    assert second.alg.beta == pytest.approx(saved_beta) and saved_beta < 1.0
 
 
 def test_export_on_finish(logs, tmp_path):
