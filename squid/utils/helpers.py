@@ -115,8 +115,21 @@ def cli_summary(args: argparse.Namespace) -> str:
     return ", ".join(flags + list(args.overrides))
 
 
+def check_run_name(kind: str, name: str) -> str:
+    """Return ``name`` if it is a plain folder name; a path (``/``, ``..``, absolute) is refused: runs are written
+    under the logs root only (``SQUID_LOGS_DIR`` moves the root)."""
+    name = str(name)
+    if os.path.isabs(name) or "/" in name or "\\" in name or name in (".", "..") or ".." in name.split(os.sep):
+        raise ValueError(f"{kind} {name!r} must be a plain folder name under the logs root, not a path "
+                         "(set SQUID_LOGS_DIR to write elsewhere)")
+    return name
+
+
 def new_run_dir(experiment: str, run_name: str = "") -> str:
     """Return a fresh ``<logs>/<experiment>/<date>_<run_name>`` path (created)."""
+    check_run_name("experiment name", experiment)
+    if run_name:
+        check_run_name("run name", run_name)
     stamp = datetime.now().strftime("%Y-%m-%d_%H-%M-%S")
     base = os.path.join(logs_dir(), experiment, stamp + (f"_{run_name}" if run_name else ""))
     path, k = base, 1

@@ -190,3 +190,10 @@ def test_a_run_that_fails_before_its_first_checkpoint_leaves_no_folder(logs):
     with removed_if_no_checkpoint(str(logs / "exp" / "kept")):
         pass
     assert kept.exists()
+
+
+@pytest.mark.parametrize("experiment, run_name", [("../escape", ""), ("/tmp/abs", ""), ("exp", "../x"), ("a/b", "")])
+def test_run_folders_stay_under_the_logs_root(logs, experiment, run_name):
+    with pytest.raises(ValueError, match="plain folder name"):
+        new_run_dir(experiment, run_name)
+    assert not list(logs.parent.glob("escape")) and not os.path.exists("/tmp/abs")
