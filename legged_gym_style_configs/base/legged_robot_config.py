@@ -112,7 +112,6 @@ class LeggedRobotCfg(BaseConfig):
         base_height_target = 0.3  # [m]
         feet_air_time_target = 0.5  # [s] the paper's r_step offset
         contact_force_threshold = 1.0  # [N] a body is in contact above this force
-        collision_ignore = []  # body-name substrings whose contacts the collision reward leaves out (metrics keep them)
 
     class normalization:
         class obs_scales:

@@ -112,7 +112,6 @@ class TriangleCfg(TunnelRobotCfg):
         tunnel_classes = ["triangle"]
 
 
-
 class CircleCfg(TunnelRobotCfg):
     class tunnel(TunnelRobotCfg.tunnel):
         tunnel_classes = ["circle"]

@@ -181,11 +181,8 @@ def course_marks(env, rows: np.ndarray, cols: np.ndarray) -> np.ndarray:
     """
     from squid.tunnels.articulated import course_passable
 
-    grid = env.terrain.grid
-    cache = {}
-    for r, c in set(zip(rows.tolist(), cols.tolist())):
-        cache[(r, c)] = course_passable(grid.courses[r][c])
-    return np.array([cache[(r, c)] for r, c in zip(rows.tolist(), cols.tolist())], dtype=bool)
+    courses = env.terrain.grid.courses  # repeated courses are cheap: course_passable caches its sections
+    return np.array([course_passable(courses[r][c]) for r, c in zip(rows.tolist(), cols.tolist())], dtype=bool)
 
 
 def run_class(policy, tunnel_class: str, protocol: Protocol, on_env=None) -> dict[str, np.ndarray]:

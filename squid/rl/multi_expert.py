@@ -99,9 +99,7 @@ class MultiExpertRunner:
     def _episode_extras(self, view: ClassView, extras: dict) -> dict:
         """Return this class's share of the step's extras: its time-outs and episode means over its own envs."""
         idx, env = view.idx, self.env
-        weight = env.finished_once[idx].float()
-        means = (weight @ env._last_episode[idx]) / torch.clamp(weight.sum(), min=1.0)
-        episode = {name: means[k] for k, name in enumerate(env.last_episode)}
+        episode = env.episode_means(idx)
         tag = f"tunnel/{view.tunnel_class}/"
         episode.update({k: v for k, v in extras.get("episode", {}).items() if k.startswith(tag)})
         episode["tunnel/mean_level"] = env.levels[idx].float().mean()

@@ -63,7 +63,8 @@ def train(args) -> str:
         env_cfg, train_cfg = task_registry.get_cfgs(args.task)  # the resumed run's configs, the CLI on top
         restore_run_config(env_cfg, train_cfg, resume_run, args.task)
         apply_args(env_cfg, train_cfg, args)
-        train_cfg.runner.resumed_from = resume_path
+        r = train_cfg.runner  # the restored run's runner section (run name, iterations) from here on
+        r.resumed_from = resume_path
         if distributed_rank()[0] == 0:
             print(f"[train] resuming with the configs of {resume_run}; on top: {cli_summary(args) or 'nothing'}")
     env, env_cfg, train_cfg = make_env(args.task, env_cfg=env_cfg, train_cfg=train_cfg)

@@ -99,7 +99,7 @@ class LeggedRobot(LeggedRewards, VecEnv):
         self.rew_buf = torch.zeros(n, device=d)
         self.foot_rows = torch.tensor(s.foot_shape_rows, device=d, dtype=torch.long)
         self.penalised_shapes = torch.tensor(s.shape_is_penalised & ~s.shape_is_foot, device=d)
-        self.rewarded_collision_shapes = self.penalised_shapes & ~torch.tensor(s.shape_is_reward_ignored, device=d)
+        self.rewarded_collision_shapes = self.penalised_shapes  # TunnelRobot narrows it per tunnel class
         self.terminal_shapes = torch.tensor(s.shape_is_terminal, device=d)
         self.gravity_dir = torch.tensor([0.0, 0.0, -1.0], device=d).repeat(n, 1)
         self.obs_scales = self.cfg.normalization.obs_scales
@@ -317,6 +317,14 @@ class LeggedRobot(LeggedRewards, VecEnv):
         ], dim=-1)
         self._last_episode.copy_(torch.where(done.unsqueeze(-1), figures, self._last_episode))
         self.finished_once |= done
-        weight = self.finished_once.float()
-        means = (weight @ self._last_episode) / torch.clamp(weight.sum(), min=1.0)
-        return {"episode": {name: means[k] for k, name in enumerate(self.last_episode)}}
+        return {"episode": self.episode_means()}
+
+    def episode_means(self, envs: torch.Tensor | None = None) -> dict[str, torch.Tensor]:
+        """Return the means of each logged figure over the last finished episode of the envs (all, or ``envs``)
+        that have finished one (tensors, no host sync)."""
+        last, finished = self._last_episode, self.finished_once
+        if envs is not None:
+            last, finished = last[envs], finished[envs]
+        weight = finished.float()
+        means = (weight @ last) / torch.clamp(weight.sum(), min=1.0)
+        return {name: means[k] for k, name in enumerate(self.last_episode)}

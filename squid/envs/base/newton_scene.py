@@ -227,9 +227,6 @@ class NewtonScene:
         self.template_shapes = list(range(len(shape_body)))
         self.shape_is_foot = np.array([_match(b.body_label[s], [cfg.asset.foot_name]) for s in shape_body])
         self.shape_is_penalised = np.array([_match(b.body_label[s], cfg.asset.penalize_contacts_on) for s in shape_body])
-        # contacts of these still count as collisions (metrics) but cost no reward (rewards.collision_ignore)
-        ignore = list(getattr(cfg.rewards, "collision_ignore", []))
-        self.shape_is_reward_ignored = np.array([_match(b.body_label[s], ignore) for s in shape_body])
         self.shape_body_labels = [b.body_label[s] for s in shape_body]  # per robot shape, for later masks
         self.shape_is_terminal = np.array(
             [_match(b.body_label[s], cfg.asset.terminate_after_contacts_on) for s in shape_body]

@@ -87,7 +87,8 @@ class LeggedRewards:
     def _reward_collision(self) -> torch.Tensor:
         """[r_coll] number of non-foot robot shapes in contact (with the ground or a tunnel wall).
 
-        Shapes of ``rewards.collision_ignore`` bodies are left out of the reward (they still count in the metrics).
+        Counts ``rewarded_collision_shapes``: TunnelRobot leaves out the bodies of ``rewards.collision_ignore_by_class``
+        for each env's tunnel class (they still count in the collision metric).
         """
         return torch.sum((self.shape_in_contact & self.rewarded_collision_shapes).float(), dim=-1)
 
