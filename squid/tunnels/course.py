@@ -23,46 +23,15 @@ import trimesh
 from . import difficulty as dif
 from .centerline import Centerline, integrate_centerline
 from .mesh import build_mesh, ring_vertices
-from .pieces import WALL_THICKNESS, ConvexPiece, build_pieces
-from .profiles import PROFILE_TYPES, TRIANGLE_EDGE_PER_L, TUNNEL_CLASSES, Profile, check_tunnel_class, make_profile
-
-
-@dataclass
-class CourseOptions:
-    """Lengths (m), segment counts, slope and turn limits (deg), wall thickness (m) and triangle size reading."""
-
-    block_length: float = 1.0  # the paper's real testbed uses 1 m segments
-    passage_length: float = 0.4
-    passage_segments: int = 2
-    entry_length: float = 0.5
-    lead_length: float = 0.4
-    slope_max_deg: float = 8.0  # |pitch| of a block
-    turn_max_deg: float = 15.0  # |yaw change| in one passage
-    wall_thickness: float = WALL_THICKNESS
-    base_angles: int = 12  # extra ring rays so blends between unlike sections stay smooth
-    # Triangle edge per unit of the paper's l: sqrt(3) reads l as centroid-to-vertex (profiles.py
-    # says why); 1.0 reads l literally as the edge (then no triangle admits the Go2 envelope).
-    triangle_edge_per_l: float = TRIANGLE_EDGE_PER_L
-    # Band (evaluation) courses: entry and lead-in at the class's easiest cross-section, blending into the
-    # first band block (difficulty.approach_profile says why); False starts inside block 1's cross-section.
-    band_approach: bool = True
-
-    def check(self) -> "CourseOptions":
-        """Return self, or raise ValueError naming the first field outside its allowed range."""
-        limits = {"block_length": (0.1, 10.0), "passage_length": (0.05, 10.0), "passage_segments": (1, 32),
-                  "entry_length": (0.05, 10.0), "lead_length": (0.05, 10.0), "slope_max_deg": (0.0, 30.0),
-                  "turn_max_deg": (0.0, 90.0), "wall_thickness": (0.001, 1.0), "base_angles": (0, 360),
-                  "triangle_edge_per_l": (0.5, 2.0)}
-        for name, (lo, hi) in limits.items():
-            value = getattr(self, name)
-            if not lo <= value <= hi:
-                raise ValueError(f"CourseOptions.{name}={value!r} is outside the allowed range [{lo}, {hi}]")
-        return self
+from .options import CourseOptions
+from .pieces import ConvexPiece, build_pieces
+from .profiles import Profile
+from .registry import TUNNEL_CLASSES, check_tunnel_class, profile_type
 
 
 @dataclass
 class Labels:
-    """Per centerline point: tunnel class index (0..3; the paper's c is index + 1), difficulty, block."""
+    """Per centerline point: tunnel class index (into TUNNEL_CLASSES; the paper's c is index + 1), difficulty, block."""
 
     class_index: np.ndarray
     difficulty: np.ndarray
@@ -173,11 +142,11 @@ def make_course(
     rng = np.random.default_rng([int(seed), TUNNEL_CLASSES.index(tunnel_class)])
     approach = None
     if band is not None:
-        profiles = dif.sample_band_profiles(tunnel_class, band, num_blocks, rng, opt.triangle_edge_per_l)
+        profiles = dif.sample_band_profiles(tunnel_class, band, num_blocks, rng, opt)
         approach = dif.approach_profile(profiles[0]) if opt.band_approach else None
     else:
         top = dif.DIFFICULTY_MAX[tunnel_class] if difficulty is None else dif.check_difficulty(tunnel_class, difficulty)
-        profiles = [dif.profile_from_difficulty(tunnel_class, d, rng, opt.triangle_edge_per_l)
+        profiles = [dif.profile_from_difficulty(tunnel_class, d, rng, opt)
                     for d in block_difficulties(top, num_blocks, rng)]
     pitches = np.deg2rad(rng.uniform(-opt.slope_max_deg, opt.slope_max_deg, size=num_blocks))
     turns = np.deg2rad(rng.uniform(-opt.turn_max_deg, opt.turn_max_deg, size=max(num_blocks - 1, 0)))
@@ -225,13 +194,11 @@ def _fixed_profile(tunnel_class: str, k: int, params: dict, opt: CourseOptions) 
     """Return block k's profile from its explicit parameters, or raise ValueError naming the block."""
     if not isinstance(params, dict):
         raise ValueError(f"block_params[{k}]={params!r} must be a dict of profile parameters")
-    params = dict(params)
-    if tunnel_class == "triangle" and "edge_per_l" not in params and "l" in params:
-        params["edge_per_l"] = opt.triangle_edge_per_l
+    cls = profile_type(tunnel_class)
     try:
-        return make_profile(tunnel_class, **params)
+        return cls.from_params(params, opt)  # the class's reading of opt (a triangle given by l: its edge per l)
     except TypeError as e:
-        fields = [f for f in PROFILE_TYPES[tunnel_class].__dataclass_fields__]
+        fields = list(cls.__dataclass_fields__)
         raise ValueError(f"block_params[{k}]={params!r}: {e}; allowed keys for {tunnel_class}: {fields}") from e
 
 

@@ -14,10 +14,11 @@ import os
 
 import numpy as np
 
+from .classes.triangle import TRIANGLE_EDGE_PER_L
 from .course import Course, CourseOptions, make_course
 from .grid import TunnelGrid, make_grid
 from .pieces import ConvexPiece
-from .profiles import TRIANGLE_EDGE_PER_L, TUNNEL_CLASSES
+from .registry import TUNNEL_CLASSES
 
 
 def _define_mesh(stage, path: str, vertices: np.ndarray, faces: np.ndarray):

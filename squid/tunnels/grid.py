@@ -15,7 +15,7 @@ import trimesh
 from . import difficulty as dif
 from .course import Course, CourseOptions, make_course
 from .pieces import ConvexPiece
-from .profiles import TUNNEL_CLASSES, check_tunnel_class
+from .registry import TUNNEL_CLASSES, check_tunnel_class
 
 
 @dataclass

@@ -87,9 +87,9 @@ def passability(
     if min(width, height) <= 0 or margin < 0:
         raise ValueError(f"width={width!r}, height={height!r} must be > 0 and margin={margin!r} >= 0")
     free, us, vs = _raster(profile.polygon(), resolution)
-    if profile.tunnel_class == "gap":
-        # The robot walks on the shelves; a box down in the trench is a fall, not a way through.
-        free &= (vs >= 0.0)[:, None]
+    if profile.body_floor is not None:
+        # The class's floor for bodies (the gap: the shelves' inner edges); a box below it is a fall, not a way through.
+        free &= (vs >= profile.body_floor)[:, None]
     req_w, req_h = width + 2 * margin, height + margin
     w_cells, h_cells = int(np.ceil(req_w / resolution)), int(np.ceil(req_h / resolution))
     max_h = _largest(free, w_cells, along_height=True) * resolution

@@ -1,34 +1,29 @@
-"""The four tunnel cross-sections (Table I), as closed 2D polygons of the pathway.
+"""A tunnel class's cross-section (``Profile``) and what the class owns: its rows of Tables I and II and its hooks.
 
 Every profile lives in the plane normal to the tunnel axis, with coordinates (u, v) in metres:
 u is lateral (+u = left when looking along the course), v is up. The walking floor directly
-below the axis is at v = 0 for every class except the gap, whose floor below the axis is the
-trench bottom (the shelves' inner edges sit at v = 0). The polygon is the boundary of the hollow
-pathway, counter-clockwise, and star-shaped about ``center`` so that neighbouring profiles can be
-blended ray by ray in the transition passages.
+below the axis is at v = 0 (a class may put something below it, as the gap's trench; its shelves'
+inner edges sit at v = 0). The polygon is the boundary of the hollow pathway, counter-clockwise,
+and star-shaped about ``center`` so that neighbouring profiles can be blended ray by ray in the
+transition passages.
+
+A tunnel class is one ``Profile`` subclass (a frozen dataclass in ``squid/tunnels/classes/``) listed
+in ``registry.py``. Besides its geometry it carries, as class attributes, its Table I row
+(``table_i``: difficulty -> parameters) and its Table II rows (``table_ii``: band -> parameter
+ranges), and it may override the hooks below, whose defaults fit a class whose every parameter is
+set by Table I or Table II. The generic algorithms (difficulty.py, course.py, report.py,
+passability.py, articulated.py) call only these; none of them switches on a class name.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import replace
+from typing import ClassVar
 
 import numpy as np
 
-TUNNEL_CLASSES = ("triangle", "circle", "half_circle", "gap")
-
-CIRCLE_SEGMENTS = 40  # polygon sides of a full circle: chord sagitta 0.3% of r, well under the 1% budget
-ARC_SEGMENTS = 20  # polygon sides of the half-circle arc (same angular step as the circle)
-
-# Triangle size: the paper's Table I/II parameter l is NOT read as the edge. Read literally (edge
-# l in [0.30, 0.48] m), no Table II triangle admits the Go2's crouched envelope (0.31 x 0.22 m plus
-# margin): an upright box of width w fits an equilateral triangle of edge a only if its height is
-# <= (a - w) sqrt(3) / 2, i.e. a >= ~0.60 m, yet the paper reports triangle success in simulation and
-# a real triangle of edge 0.60 m passed at "high" difficulty. We read l as the centroid-to-vertex
-# distance (the circumradius), so edge = sqrt(3) l: low l 0.42-0.48 -> edge 0.73-0.83 m, medium
-# 0.35-0.42 -> 0.61-0.73 m, high 0.30-0.35 -> 0.52-0.61 m (the real 0.60 m edge tops the high band).
-# Set 1.0 (TriangleProfile(edge_per_l=...), CourseOptions.triangle_edge_per_l) for the literal reading.
-TRIANGLE_EDGE_PER_L = math.sqrt(3.0)
+BANDS = ("low", "medium", "high")  # Table II's difficulty bands, easiest first
 
 
 def check_range(name: str, value: float, low: float, high: float, *, open_low: bool = False) -> float:
@@ -39,33 +34,6 @@ def check_range(name: str, value: float, low: float, high: float, *, open_low: b
         bracket = "(" if open_low else "["
         raise ValueError(f"{name}={value!r} is outside the allowed range {bracket}{low}, {high}]")
     return value
-
-
-class Profile:
-    """Shared interface of a cross-section: pathway polygon, star center, floor and ceiling."""
-
-    tunnel_class: str = ""
-
-    def polygon(self) -> np.ndarray:
-        """Return the pathway boundary as a (K, 2) counter-clockwise array of (u, v) in metres."""
-        raise NotImplementedError
-
-    def center(self) -> np.ndarray:
-        """Return the (u, v) point, in metres, about which the polygon is star-shaped."""
-        raise NotImplementedError
-
-    def params(self) -> dict:
-        """Return the defining parameters (metres, degrees) as a JSON-ready dict."""
-        raise NotImplementedError
-
-    def radial(self, angles: np.ndarray) -> np.ndarray:
-        """Return the distance (m) from ``center`` to the boundary along each angle (rad)."""
-        return radial_distances(self.polygon(), self.center(), angles)
-
-    def corner_angles(self) -> np.ndarray:
-        """Return the angles (rad) of the polygon vertices seen from ``center``."""
-        d = self.polygon() - self.center()
-        return np.arctan2(d[:, 1], d[:, 0])
 
 
 def radial_distances(polygon: np.ndarray, center: np.ndarray, angles: np.ndarray) -> np.ndarray:
@@ -88,194 +56,136 @@ def radial_distances(polygon: np.ndarray, center: np.ndarray, angles: np.ndarray
     return dist
 
 
-@dataclass(frozen=True)
-class TriangleProfile(Profile):
-    """Equilateral triangle of edge ``edge`` (m), rotated by ``rotation_deg`` about the tunnel axis.
+class Profile:
+    """A cross-section of one tunnel class (polygon, star center, parameters), and the class's tables and hooks."""
 
-    Give ``edge`` (m, what the geometry uses) or the paper's size ``l`` (m, Tables I/II); the other
-    follows from ``edge = edge_per_l * l`` (default TRIANGLE_EDGE_PER_L = sqrt(3): l is the
-    centroid-to-vertex distance; 1.0 reads l as the edge). At rotation 0 one edge is the flat floor
-    and the apex points up; rotation is about the centroid, then the section is lifted so that the
-    floor below the axis is at v = 0.
-    """
+    tunnel_class: ClassVar[str] = ""  # the class's name: registry key, course label, task suffix (squid_<name>)
+    # Table I: parameter -> (value at difficulty 0, change per unit of difficulty). The first entry is the main
+    # parameter: it labels a block's difficulty and bounds the class's training range (``d_max``).
+    table_i: ClassVar[dict[str, tuple[float, float]]] = {}
+    # Table II: band ("low", "medium", "high") -> parameter -> (low, high) range (metres, degrees).
+    table_ii: ClassVar[dict[str, dict[str, tuple[float, float]]]] = {}
+    # Lowest v (m) a robot body may occupy, None: anywhere in the pathway (the gap: 0, a body in the trench fell).
+    body_floor: ClassVar[float | None] = None
+    # Parameters every block shares (the gap's shelf, trench and ceiling sizes): left out of figure titles.
+    constant_params: ClassVar[tuple[str, ...]] = ()
 
-    edge: float | None = None
-    rotation_deg: float = 0.0
-    l: float | None = None
-    edge_per_l: float | None = None  # None: TRIANGLE_EDGE_PER_L, or edge / l when both are given
-    tunnel_class = "triangle"
-
-    def __post_init__(self):
-        if self.edge is None and self.l is None:
-            raise ValueError("TriangleProfile needs edge (m) or l (m, the paper's size); got neither")
-        ratio = self.edge_per_l
-        if ratio is None:
-            both = self.edge is not None and self.l is not None
-            ratio = float(self.edge) / check_range("l", self.l, 0.03, 5.0) if both else TRIANGLE_EDGE_PER_L
-        object.__setattr__(self, "edge_per_l", check_range("edge_per_l", ratio, 0.5, 2.0))
-        if self.edge is None:
-            object.__setattr__(self, "edge", check_range("l", self.l, 0.03, 5.0) * self.edge_per_l)
-        elif self.l is None:
-            object.__setattr__(self, "l", float(self.edge) / self.edge_per_l)
-        elif not math.isclose(self.edge, self.l * self.edge_per_l, rel_tol=1e-9, abs_tol=1e-12):
-            raise ValueError(f"edge={self.edge!r} and l={self.l!r} disagree with edge_per_l={self.edge_per_l!r}: "
-                             "edge must be edge_per_l * l")
-        check_range("edge", self.edge, 0.05, 5.0)
-        check_range("rotation_deg", self.rotation_deg, -360.0, 720.0)
-
-    def _raw(self) -> np.ndarray:
-        circumradius = self.edge / math.sqrt(3.0)
-        ang = np.deg2rad(90.0 + self.rotation_deg + np.array([0.0, 120.0, 240.0]))
-        return circumradius * np.stack([np.cos(ang), np.sin(ang)], axis=1)
-
-    def _lift(self) -> float:
-        # Distance from centroid to the boundary straight down: the floor below the axis.
-        return float(radial_distances(self._raw(), np.zeros(2), np.array([-math.pi / 2]))[0])
+    # --- geometry ------------------------------------------------------------------------------------------
 
     def polygon(self) -> np.ndarray:
-        """Return the three corners (3, 2) m, counter-clockwise."""
-        return self._raw() + np.array([0.0, self._lift()])
+        """Return the pathway boundary as a (K, 2) counter-clockwise array of (u, v) in metres."""
+        raise NotImplementedError
 
     def center(self) -> np.ndarray:
-        """Return the centroid (u, v) m."""
-        return np.array([0.0, self._lift()])
+        """Return the (u, v) point, in metres, about which the polygon is star-shaped."""
+        raise NotImplementedError
 
     def params(self) -> dict:
-        """Return the paper's size l (m), the edge (m) the geometry uses, and rotation (deg)."""
-        return {"l": float(self.l), "edge": float(self.edge), "rotation_deg": float(self.rotation_deg)}
+        """Return the defining parameters (metres, degrees) as a JSON-ready dict."""
+        raise NotImplementedError
 
+    def radial(self, angles: np.ndarray) -> np.ndarray:
+        """Return the distance (m) from ``center`` to the boundary along each angle (rad)."""
+        return radial_distances(self.polygon(), self.center(), angles)
 
-@dataclass(frozen=True)
-class CircleProfile(Profile):
-    """Full circle of radius ``radius`` (m), resting on the floor at v = 0."""
+    def corner_angles(self) -> np.ndarray:
+        """Return the angles (rad) of the polygon vertices seen from ``center``."""
+        d = self.polygon() - self.center()
+        return np.arctan2(d[:, 1], d[:, 0])
 
-    radius: float
-    tunnel_class = "circle"
+    # --- Table I: difficulty -> cross-section ---------------------------------------------------------------
 
-    def __post_init__(self):
-        check_range("radius", self.radius, 0.03, 5.0)
+    @classmethod
+    def main_parameter(cls) -> str:
+        """Return the parameter that labels a block's difficulty: the first of ``table_i``."""
+        return next(iter(cls.table_i))
 
-    def polygon(self) -> np.ndarray:
-        """Return the circle as a regular polygon (CIRCLE_SEGMENTS, 2) m."""
-        ang = np.linspace(-math.pi / 2, 1.5 * math.pi, CIRCLE_SEGMENTS, endpoint=False)
-        return self.center() + self.radius * np.stack([np.cos(ang), np.sin(ang)], axis=1)
+    @classmethod
+    def d_max(cls) -> float:
+        """Return the largest training difficulty: where the main parameter meets the high band's hard edge."""
+        name = cls.main_parameter()
+        value_0, slope = cls.table_i[name]
+        low, high = cls.table_ii["high"][name]
+        return round(((low if slope < 0 else high) - value_0) / slope, 6)
 
-    def center(self) -> np.ndarray:
-        """Return the circle's center (u, v) m."""
-        return np.array([0.0, self.radius])
+    @classmethod
+    def table_i_values(cls, difficulty: float) -> dict:
+        """Return every Table I parameter at ``difficulty``: value_0 + slope * d."""
+        return {name: value_0 + slope * difficulty for name, (value_0, slope) in cls.table_i.items()}
 
-    def params(self) -> dict:
-        """Return the radius (m)."""
-        return {"radius": float(self.radius)}
+    @classmethod
+    def from_params(cls, params: dict, options=None) -> "Profile":
+        """Build the cross-section from its parameters; a class may read its own fields of ``options``.
 
+        ``options`` is a ``CourseOptions`` (None: the defaults); the triangle reads ``triangle_edge_per_l``.
+        """
+        return cls(**params)
 
-@dataclass(frozen=True)
-class HalfCircleProfile(Profile):
-    """Half-disk of radius ``radius`` (m): arc and flat chord, flipped by ``z_normal``.
+    @classmethod
+    def at_difficulty(cls, difficulty: float, rng: np.random.Generator, options=None) -> "Profile":
+        """Map a (checked) difficulty to a cross-section by Table I; a class draws its free parameters from ``rng``."""
+        return cls.from_params(cls.table_i_values(difficulty), options)
 
-    ``z_normal = +1``: the arc is a vault above a flat floor (chord at v = 0, open side of the arc
-    down, onto the floor). ``z_normal = -1``: flipped, a curved trough floor under a flat ceiling
-    (chord at v = r, open side of the arc up, onto the ceiling). The pathway is closed either way.
-    """
+    def approach(self) -> "Profile":
+        """Return the class's easiest cross-section (difficulty 0), keeping this one's other parameters."""
+        return replace(self, **{name: value_0 for name, (value_0, _) in self.table_i.items()})
 
-    radius: float
-    z_normal: int = 1
-    tunnel_class = "half_circle"
+    # --- Table II: band samples -----------------------------------------------------------------------------
 
-    def __post_init__(self):
-        check_range("radius", self.radius, 0.03, 5.0)
-        if self.z_normal not in (-1, 1):
-            raise ValueError(f"z_normal={self.z_normal!r} is not allowed; use -1 or +1")
+    @classmethod
+    def band_block(cls, values: dict, rng: np.random.Generator, options=None) -> "Profile":
+        """Return a band block from its Table II values; a class draws its free parameters (flips) from ``rng``."""
+        return cls.from_params(values, options)
 
-    def polygon(self) -> np.ndarray:
-        """Return the arc's points (ARC_SEGMENTS + 1, 2) m; the chord closes the polygon."""
-        r = self.radius
-        ang = np.linspace(0.0, math.pi, ARC_SEGMENTS + 1)
-        arc = r * np.stack([np.cos(ang), np.sin(ang)], axis=1)  # from (r, 0) over the top to (-r, 0)
-        if self.z_normal == 1:
-            return arc  # the chord closes the polygon from (-r, 0) back to (r, 0)
-        flipped = arc * np.array([-1.0, -1.0]) + np.array([0.0, r])  # from (-r, r) down to (r, r)
-        return flipped
+    @classmethod
+    def band_hardest(cls, band: str, options=None) -> "Profile":
+        """Return the band's hardest corner: Table I parameters at their hard edge, others at their low edge."""
+        params = {}
+        for name, (low, high) in cls.table_ii[band].items():
+            params[name] = high if name in cls.table_i and cls.table_i[name][1] > 0 else low
+        return cls.from_params(params, options)
 
-    def center(self) -> np.ndarray:
-        """Return the point halfway between chord and arc apex (u, v) m."""
-        return np.array([0.0, self.radius / 2.0])
+    # --- passability ----------------------------------------------------------------------------------------
 
-    def params(self) -> dict:
-        """Return the radius (m) and the Z-normal (+1 or -1)."""
-        return {"radius": float(self.radius), "z_normal": int(self.z_normal)}
+    @classmethod
+    def section_params(cls, params: dict) -> dict:
+        """Return, of a block's recorded parameters, those that rebuild its section once rounded (default: all)."""
+        return dict(params)
 
+    # --- report hooks (squid/tunnels/report.py, articulated_report.py) --------------------------------------
 
-@dataclass(frozen=True)
-class GapProfile(Profile):
-    """Closed passage whose floor is two shelves inclined at ``shelf_angle_deg`` around a void.
+    @classmethod
+    def corner_axes(cls, band: str) -> dict:
+        """Return parameter -> values whose product is the band's corners for the envelope report."""
+        return {name: [low, high] for name, (low, high) in cls.table_ii[band].items()}
 
-    The void of width ``gap_width`` (m) is centred; each shelf is ``shelf_width`` (m) wide and
-    slopes down towards the void (feet slide into it as phi grows). Below the void a trench floor
-    ``trench_depth`` (m) under the shelves' inner edges keeps the world closed: a robot can fall
-    in, but not out of the world. The ceiling is ``ceiling`` (m) above the inner edges.
-    """
+    @classmethod
+    def band_middle(cls, band: str, options=None) -> "Profile":
+        """Return the cross-section at the middle of a band (the cross-section figure's panel)."""
+        return cls.from_params({name: 0.5 * (low + high) for name, (low, high) in cls.table_ii[band].items()}, options)
 
-    gap_width: float
-    shelf_angle_deg: float = 0.0
-    shelf_width: float = 0.35
-    trench_depth: float = 0.2
-    ceiling: float = 0.45
-    tunnel_class = "gap"
+    @classmethod
+    def report_extras(cls, profiles: list) -> dict:
+        """Return extra columns of the class's report row over a band's corner ``profiles`` (none by default)."""
+        return {}
 
-    def __post_init__(self):
-        check_range("gap_width", self.gap_width, 0.0, 2.0, open_low=True)
-        check_range("shelf_width", self.shelf_width, 0.05, 2.0)
-        check_range("trench_depth", self.trench_depth, 0.0, 2.0, open_low=True)
-        check_range("ceiling", self.ceiling, 0.1, 5.0)
-        # Steeper shelves would push their outer edge through the ceiling: the pathway vanishes.
-        limit = math.degrees(math.atan((self.ceiling - 0.1) / self.shelf_width))
-        check_range("shelf_angle_deg", self.shelf_angle_deg, 0.0, round(limit, 3))
+    @classmethod
+    def report_note(cls, row: dict) -> str:
+        """Return the text printed after the class's report row (the triangle: its edge range)."""
+        return ""
 
-    def polygon(self) -> np.ndarray:
-        """Return the eight corners (8, 2) m: trench, shelves, side walls, ceiling."""
-        g2 = self.gap_width / 2.0
-        w2 = g2 + self.shelf_width
-        rise = self.shelf_width * math.tan(math.radians(self.shelf_angle_deg))
-        h, t = self.ceiling, self.trench_depth
-        return np.array(
-            [
-                [g2, -t], [g2, 0.0], [w2, rise], [w2, h],  # right: trench wall, shelf, side wall
-                [-w2, h], [-w2, rise], [-g2, 0.0], [-g2, -t],  # ceiling, then left side mirrored
-            ]
-        )
+    @classmethod
+    def articulated_samples(cls, band: str, count: int, options=None) -> list:
+        """Return ``count`` sections across a band for the articulated report (every parameter rising together)."""
+        ranges = {name: np.linspace(low, high, count) for name, (low, high) in cls.table_ii[band].items()}
+        names = list(ranges)
+        return [cls.from_params(dict(zip(names, values)), options) for values in zip(*ranges.values())]
 
-    def center(self) -> np.ndarray:
-        """Return the point (u, v) m halfway up the passage above the void."""
-        # Above the void, so the trench is seen through it and the polygon is star-shaped.
-        return np.array([0.0, self.ceiling / 2.0])
+    @classmethod
+    def articulated_study(cls, margin: float, options=None) -> tuple[list, list, dict]:
+        """Return the articulated report's (printed lines, figure sections (title, profile), results) for the class.
 
-    def params(self) -> dict:
-        """Return gap width, shelf width, trench depth, ceiling (m) and shelf angle (deg)."""
-        return {
-            "gap_width": float(self.gap_width),
-            "shelf_angle_deg": float(self.shelf_angle_deg),
-            "shelf_width": float(self.shelf_width),
-            "trench_depth": float(self.trench_depth),
-            "ceiling": float(self.ceiling),
-        }
-
-
-PROFILE_TYPES = {
-    "triangle": TriangleProfile,
-    "circle": CircleProfile,
-    "half_circle": HalfCircleProfile,
-    "gap": GapProfile,
-}
-
-
-def check_tunnel_class(tunnel_class: str) -> str:
-    """Return ``tunnel_class`` if known, else raise ValueError listing the four classes."""
-    if tunnel_class not in TUNNEL_CLASSES:
-        raise ValueError(f"tunnel_class={tunnel_class!r} is unknown; allowed: {', '.join(TUNNEL_CLASSES)}")
-    return tunnel_class
-
-
-def make_profile(tunnel_class: str, **params) -> Profile:
-    """Build the cross-section of ``tunnel_class`` from its parameters (metres, degrees)."""
-    return PROFILE_TYPES[check_tunnel_class(tunnel_class)](**params)
+        By default no search: the figure shows the high band's hardest corner. Classes with a size to bisect
+        (circle, triangle, half-circle) override it with their smallest passable sections.
+        """
+        return [], [(f"{cls.tunnel_class}, high band's hardest", cls.band_hardest("high", options))], {}

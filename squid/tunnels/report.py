@@ -3,7 +3,7 @@
     python -m squid.tunnels.report [--margin 0.01] [--out docs/figures/tunnel_cross_sections.png]
                                    [--triangle-edge-per-l 1.7320508]   # 1.0: Table II's l read as the edge
     python -m squid.tunnels.report --articulated [--out docs/figures/articulated_postures.png]
-        # static articulated passability (squid/tunnels/articulated.py): share of each band passable
+        # static articulated passability (articulated.py, articulated_report.py): share of each band passable
 """
 
 from __future__ import annotations
@@ -13,39 +13,32 @@ import itertools
 
 import numpy as np
 
-from .difficulty import BANDS, TABLE_II, check_edge_per_l
+from .classes.triangle import TRIANGLE_EDGE_PER_L
+from .options import CourseOptions
 from .passability import DEFAULT_MARGIN, GO2_CROUCH_HEIGHT, GO2_CROUCH_WIDTH, passability
-from .profiles import TRIANGLE_EDGE_PER_L, TUNNEL_CLASSES, make_profile
+from .profiles import BANDS
+from .registry import TUNNEL_CLASSES, profile_type
 
-ROTATION_STEP_DEG = 15.0
 
-
-def _extra(tunnel_class: str, edge_per_l: float) -> dict:
-    # The triangle's Table II l becomes an edge through edge_per_l (profiles.TRIANGLE_EDGE_PER_L).
-    return {"edge_per_l": check_edge_per_l(edge_per_l)} if tunnel_class == "triangle" else {}
+def _options(edge_per_l: float) -> CourseOptions:
+    # The classes read their own options: the triangle turns Table II's l into an edge through edge_per_l.
+    return CourseOptions(triangle_edge_per_l=edge_per_l).check()
 
 
 def band_profiles(tunnel_class: str, band: str, edge_per_l: float = TRIANGLE_EDGE_PER_L) -> list:
-    """Return the cross-sections at the corners of a Table II band (rotations every 15 deg, both flips)."""
-    ranges = dict(TABLE_II[tunnel_class][band])
-    axes = {}
-    for name, (lo, hi) in ranges.items():
-        if name == "rotation_deg":  # the triangle repeats every 120 deg
-            axes[name] = list(np.arange(lo, min(hi, 120.0) + 1e-9, ROTATION_STEP_DEG))
-        else:
-            axes[name] = [lo, hi]
-    if tunnel_class == "half_circle":
-        axes["z_normal"] = [1, -1]
-    names = list(axes)
-    extra = _extra(tunnel_class, edge_per_l)
-    return [make_profile(tunnel_class, **dict(zip(names, values)), **extra) for values in itertools.product(*axes.values())]
+    """Return the cross-sections at the corners of a Table II band (the class's ``corner_axes``: e.g. both flips)."""
+    cls = profile_type(tunnel_class)
+    axes = cls.corner_axes(band)
+    names, options = list(axes), _options(edge_per_l)
+    return [cls.from_params(dict(zip(names, values)), options) for values in itertools.product(*axes.values())]
 
 
 def band_passability(tunnel_class: str, band: str, margin: float = DEFAULT_MARGIN,
                      edge_per_l: float = TRIANGLE_EDGE_PER_L) -> dict:
     """Return the worst and best height clearance (m) over a band and whether a Go2 passes.
 
-    For the triangle also the edge range (m) the band's l range becomes (``edge_min``, ``edge_max``).
+    The class may add columns (``report_extras``): the triangle the edge range (m) the band's l range becomes
+    (``edge_min``, ``edge_max``).
     """
     profiles = band_profiles(tunnel_class, band, edge_per_l)
     fits = [passability(p, margin=margin) for p in profiles]
@@ -54,9 +47,7 @@ def band_passability(tunnel_class: str, band: str, margin: float = DEFAULT_MARGI
     verdict = "yes" if ok.all() else ("no" if not ok.any() else "partly")
     row = {"class": tunnel_class, "band": band, "clearance_min": float(clear.min()),
            "clearance_max": float(clear.max()), "passable": verdict}
-    if tunnel_class == "triangle":
-        edges = [p.edge for p in profiles]
-        row.update(edge_min=float(min(edges)), edge_max=float(max(edges)))
+    row.update(profile_type(tunnel_class).report_extras(profiles))
     return row
 
 
@@ -66,11 +57,8 @@ def report_rows(margin: float = DEFAULT_MARGIN, edge_per_l: float = TRIANGLE_EDG
 
 
 def representative_profile(tunnel_class: str, band: str, edge_per_l: float = TRIANGLE_EDGE_PER_L):
-    """Return the cross-section at the middle of a band (rotation at the band's midpoint too)."""
-    params = {name: 0.5 * (lo + hi) for name, (lo, hi) in TABLE_II[tunnel_class][band].items()}
-    if tunnel_class == "half_circle":
-        params["z_normal"] = {"low": 1, "medium": -1, "high": 1}[band]  # show both flips
-    return make_profile(tunnel_class, **params, **_extra(tunnel_class, edge_per_l))
+    """Return the cross-section at the middle of a band (the class's ``band_middle``)."""
+    return profile_type(tunnel_class).band_middle(band, _options(edge_per_l))
 
 
 def _plot_course(ax_plan, ax_side, tunnel_class: str, edge_per_l: float = TRIANGLE_EDGE_PER_L) -> None:
@@ -102,14 +90,14 @@ def _plot_course(ax_plan, ax_side, tunnel_class: str, edge_per_l: float = TRIANG
 
 
 def plot_cross_sections(path: str, margin: float = DEFAULT_MARGIN, edge_per_l: float = TRIANGLE_EDGE_PER_L) -> None:
-    """Write a PNG of the four cross-sections at low/medium/high with the Go2 envelope drawn in."""
+    """Write a PNG of every class's cross-sections at low/medium/high with the Go2 envelope drawn in."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     from matplotlib.patches import Polygon, Rectangle
 
-    fig = plt.figure(figsize=(13, 11.5))
+    fig = plt.figure(figsize=(13, 2.875 * len(TUNNEL_CLASSES)))  # 11.5 in for the four classes
     grid = fig.add_gridspec(len(TUNNEL_CLASSES), len(BANDS) + 2, width_ratios=[1] * len(BANDS) + [1.2, 1.2])
     for r, cls in enumerate(TUNNEL_CLASSES):
         _plot_course(fig.add_subplot(grid[r, len(BANDS)]), fig.add_subplot(grid[r, len(BANDS) + 1]), cls, edge_per_l)
@@ -128,7 +116,7 @@ def plot_cross_sections(path: str, margin: float = DEFAULT_MARGIN, edge_per_l: f
         else:
             ax.add_patch(Rectangle((-w / 2, 0.0), w, h, fill=False, ec="tab:red", lw=2, ls="--"))
         text = ", ".join(f"{k}={v:.2f}" if isinstance(v, float) else f"{k}={v}" for k, v in profile.params().items()
-                         if k not in ("shelf_width", "trench_depth", "ceiling"))
+                         if k not in profile.constant_params)
         ax.set_title(f"{cls} / {band}\n{text}\nclearance {fit.height_clearance:+.3f} m", fontsize=7.5)
         ax.set_xlim(-0.65, 0.65)
         ax.set_ylim(-0.3, 0.9)
@@ -156,7 +144,7 @@ def main(argv=None) -> None:
     args = parser.parse_args(argv)
     ratio = args.triangle_edge_per_l
     if args.articulated:
-        from .articulated import articulated_report
+        from .articulated_report import articulated_report
 
         articulated_report(args.margin, ratio, args.out or "docs/figures/articulated_postures.png")
         return
@@ -165,7 +153,7 @@ def main(argv=None) -> None:
           f"triangle edge = {ratio:.4f} * l")
     print(f"{'class':<12}{'band':<8}{'clearance min..max (m)':>24}  passable")
     for row in report_rows(args.margin, ratio):
-        note = f"   (edge {row['edge_min']:.3f}..{row['edge_max']:.3f} m)" if "edge_min" in row else ""
+        note = profile_type(row["class"]).report_note(row)
         print(f"{row['class']:<12}{row['band']:<8}{row['clearance_min']:>+11.3f} ..{row['clearance_max']:>+8.3f}     "
               f"  {row['passable']:<7}{note}")
     plot_cross_sections(args.out, args.margin, ratio)

@@ -8,17 +8,9 @@ import trimesh
 from shapely.geometry import MultiPoint, Point, Polygon
 
 from squid.tunnels import CircleProfile, TriangleProfile
-from squid.tunnels.articulated import (
-    DEFAULT_FRONT,
-    DEFAULT_REAR,
-    Posture,
-    articulated_passability,
-    foot_centers,
-    forward_kinematics,
-    load_go2,
-    silhouette,
-    usable_pathway,
-)
+from squid.tunnels.articulated import articulated_passability, usable_pathway
+from squid.tunnels.postures import (DEFAULT_FRONT, DEFAULT_REAR, Posture, foot_centers, forward_kinematics, load_go2,
+                                    silhouette)
 
 MARGIN = 0.01
 

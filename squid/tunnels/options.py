@@ -1,0 +1,45 @@
+"""``CourseOptions``: the lengths, counts and limits of course generation, and the classes' own readings.
+
+Its own module because the tunnel classes' hooks read it (the triangle: ``triangle_edge_per_l``) and
+difficulty.py builds it, while course.py, which uses it most, imports both.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from .classes.triangle import TRIANGLE_EDGE_PER_L
+from .pieces import WALL_THICKNESS
+
+
+@dataclass
+class CourseOptions:
+    """Lengths (m), segment counts, slope and turn limits (deg), wall thickness (m) and triangle size reading."""
+
+    block_length: float = 1.0  # the paper's real testbed uses 1 m segments
+    passage_length: float = 0.4
+    passage_segments: int = 2
+    entry_length: float = 0.5
+    lead_length: float = 0.4
+    slope_max_deg: float = 8.0  # |pitch| of a block
+    turn_max_deg: float = 15.0  # |yaw change| in one passage
+    wall_thickness: float = WALL_THICKNESS
+    base_angles: int = 12  # extra ring rays so blends between unlike sections stay smooth
+    # Triangle edge per unit of the paper's l: sqrt(3) reads l as centroid-to-vertex (classes/triangle.py
+    # says why); 1.0 reads l literally as the edge (then no triangle admits the Go2 envelope).
+    triangle_edge_per_l: float = TRIANGLE_EDGE_PER_L
+    # Band (evaluation) courses: entry and lead-in at the class's easiest cross-section, blending into the
+    # first band block (Profile.approach says why); False starts inside block 1's cross-section.
+    band_approach: bool = True
+
+    def check(self) -> "CourseOptions":
+        """Return self, or raise ValueError naming the first field outside its allowed range."""
+        limits = {"block_length": (0.1, 10.0), "passage_length": (0.05, 10.0), "passage_segments": (1, 32),
+                  "entry_length": (0.05, 10.0), "lead_length": (0.05, 10.0), "slope_max_deg": (0.0, 30.0),
+                  "turn_max_deg": (0.0, 90.0), "wall_thickness": (0.001, 1.0), "base_angles": (0, 360),
+                  "triangle_edge_per_l": (0.5, 2.0)}
+        for name, (lo, hi) in limits.items():
+            value = getattr(self, name)
+            if not lo <= value <= hi:
+                raise ValueError(f"CourseOptions.{name}={value!r} is outside the allowed range [{lo}, {hi}]")
+        return self
