@@ -20,6 +20,7 @@ import numpy as np  # noqa: E402
 
 from squid.sim2sim.evaluate import format_table, protocol_env_cfg, run_trials, summary, trial_specs  # noqa: E402
 from squid.sim2sim.policy import load_exported  # noqa: E402
+from squid.tunnels import BANDS, TUNNEL_CLASSES  # noqa: E402
 
 
 def rerun_recorder(path: str):
@@ -55,8 +56,8 @@ def main(argv=None) -> dict:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--load_run", required=True, help="run folder (config.json + model_<it>.pt)")
     ap.add_argument("--checkpoint", default=None, help="a model_<it>.pt path (default: the run's latest)")
-    ap.add_argument("--tunnel", required=True, choices=["triangle", "circle", "half_circle", "gap"])
-    ap.add_argument("--band", default="low", choices=["low", "medium", "high"])
+    ap.add_argument("--tunnel", required=True, choices=TUNNEL_CLASSES)
+    ap.add_argument("--band", default="low", choices=BANDS)
     ap.add_argument("--trials", type=int, default=10)
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--protocol_trials", type=int, default=None,

@@ -1,4 +1,4 @@
-"""Make docs/figures/play_tunnels.png and play_depth.png from play recordings of the four tunnel classes.
+"""Make docs/figures/play_tunnels.png and play_depth.png from play recordings of the tunnel classes.
 
     for c in triangle circle half_circle gap; do
       SQUID_LOGS_DIR=/tmp/figlogs python squid/scripts/play.py --task=squid_$c --num_envs 1 --steps 60 \\
@@ -14,9 +14,9 @@ from __future__ import annotations
 import argparse
 import os
 
+from squid.tunnels import TUNNEL_CLASSES
 from squid.viz.render_frames import render_panels, render_sensors
 
-CLASSES = ("triangle", "circle", "half_circle", "gap")
 SMOKE_NOTE = ("Policies: 10-iteration CPU smoke experts (4 envs), i.e. untrained; the figure shows the tunnel "
               "geometry and the sensing, not locomotion skill.")
 
@@ -24,7 +24,8 @@ SMOKE_NOTE = ("Policies: 10-iteration CPU smoke experts (4 envs), i.e. untrained
 def make_figures(rrd_dir: str, out_dir: str, step: int | None = None, depth_class: str = "triangle") -> list[str]:
     """Render the per-class panel figure and the depth/height-scan figure; return their paths."""
     os.makedirs(out_dir, exist_ok=True)
-    panels = [(os.path.join(rrd_dir, f"{c}.rrd"), c) for c in CLASSES if os.path.isfile(os.path.join(rrd_dir, f"{c}.rrd"))]
+    panels = [(os.path.join(rrd_dir, f"{c}.rrd"), c) for c in TUNNEL_CLASSES
+              if os.path.isfile(os.path.join(rrd_dir, f"{c}.rrd"))]
     if not panels:
         raise FileNotFoundError(f"no <class>.rrd recordings in {rrd_dir}")
     tunnels = render_panels(
@@ -42,10 +43,10 @@ def make_figures(rrd_dir: str, out_dir: str, step: int | None = None, depth_clas
 
 def main(argv=None) -> None:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("rrd_dir", help="folder with triangle.rrd, circle.rrd, half_circle.rrd, gap.rrd")
+    p.add_argument("rrd_dir", help="folder with <class>.rrd recordings (triangle.rrd, circle.rrd, half_circle.rrd, ...)")
     p.add_argument("--out", default="docs/figures")
     p.add_argument("--step", type=int, default=None, help="frame to draw (default: each recording's last)")
-    p.add_argument("--depth_class", default="triangle", choices=CLASSES)
+    p.add_argument("--depth_class", default="triangle", choices=TUNNEL_CLASSES)
     a = p.parse_args(argv)
     for path in make_figures(a.rrd_dir, a.out, a.step, a.depth_class):
         print(path)
