@@ -72,7 +72,7 @@ class SquidStudentCfg(BaseConfig):
         # 32768 chunks are ~5 GB: the last 8 iterations of 4096 envs
         capacity = 32768
         chunk_length = 24  # [steps]; runner.num_steps_per_env must be a multiple
-        class_shares = [0.25, 0.25, 0.25, 0.25]  # fixed share per class, in TUNNEL_CLASSES order
+        class_shares = []  # fixed share per class in TUNNEL_CLASSES order; [] = equal over runner.tunnel_classes
         device = ""  # "" = the learner's device
 
     class beta:

@@ -2,6 +2,8 @@
 
 The four expert tasks differ only in ``tunnel.tunnel_classes`` and the experiment name (style: config values,
 not copied files). Reward weights are those of ``go2_flat`` plus the tunnel terms; see docs/DESIGN.md.
+A tunnel class added to ``squid/tunnels/registry.py`` gets its expert task from one more such config class here
+and one ``task_registry.register`` line in ``squid/envs/__init__.py`` (docs/TUNNELS.md, "Adding a tunnel class").
 """
 
 from legged_gym_style_configs.go2.go2_config import Go2FlatCfg, Go2FlatCfgPPO

@@ -64,7 +64,10 @@ class DAgger:
             from squid.envs.sensors.depth_augment import DepthAugmentation
 
             self.depth_augmentation = DepthAugmentation(aug, self.device, seed + 2)
-        shares = [s if c in cfg.runner.tunnel_classes else 0.0 for c, s in zip(TUNNEL_CLASSES, b.class_shares)]
+        # buffer.class_shares: one share per class in TUNNEL_CLASSES order, or [] for equal shares (a registered fifth
+        # class then needs no config edit); classes not distilled get none either way
+        given = list(b.class_shares) or [1.0] * len(TUNNEL_CLASSES)
+        shares = [s if c in cfg.runner.tunnel_classes else 0.0 for c, s in zip(TUNNEL_CLASSES, given)]
         A, D, S = student.num_actions, student.proprio_dim, student.depth_shape
         hid = (student.rnn_num_layers, student.rnn_hidden_dim)
         step_fields = {"proprio": ((D,), torch.float32), "depth": (S, torch.float16),  # float16 halves the memory
