@@ -27,7 +27,7 @@ def main() -> None:
     p.add_argument("--steps", type=int, default=10)
     a = p.parse_args()
     from squid.envs import task_registry
-    from squid.utils.training import make_env
+    from squid.rl.training import make_env
 
     cfg, tc = task_registry.get_cfgs(a.task)
     cfg.env.num_envs, cfg.sim.device = a.num_envs, "cpu"

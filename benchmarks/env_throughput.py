@@ -24,9 +24,10 @@ def _sync(device: torch.device) -> None:
 def bench(task: str, num_envs: int, device: str, steps: int, ppo_iterations: int, overrides=()) -> dict:
     """Return throughput figures for one task and env count."""
     from squid.envs import task_registry
-    from squid.utils.runner import SquidOnPolicyRunner
+    from squid.rl.config import ppo_runner_dict
+    from squid.rl.runner import SquidOnPolicyRunner
+    from squid.rl.training import make_env
     from squid.utils.config import apply_overrides
-    from squid.utils.training import make_env, ppo_runner_dict
 
     env_cfg, train_cfg = task_registry.get_cfgs(task)
     env_cfg.env.num_envs = num_envs

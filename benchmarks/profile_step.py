@@ -26,7 +26,7 @@ def main() -> None:
     a = p.parse_args()
     from squid.envs import task_registry
     from squid.utils.config import apply_overrides
-    from squid.utils.training import make_env
+    from squid.rl.training import make_env
 
     env_cfg, train_cfg = task_registry.get_cfgs(a.task)
     env_cfg.env.num_envs, env_cfg.sim.device = a.num_envs, a.device

@@ -14,7 +14,7 @@ from squid.distill.buffer import ClassBalancedChunkBuffer
 from squid.distill.student import StudentPolicy
 from squid.distill.teachers import MultiTeacher
 from squid.tunnels import TUNNEL_CLASSES
-from squid.utils.runner import NonFiniteLoss, all_finite
+from squid.rl.base import NonFiniteLoss, all_finite
 
 LOSSES = ("mse", "huber")
 

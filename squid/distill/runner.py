@@ -1,4 +1,5 @@
-"""Thin DAgger runner: owns the rollout loop, logging, checkpoints and export; the algorithm does the rest."""
+"""Thin DAgger runner on ``RunnerBase`` (loop, time budget, checkpoints with env state, torchrun set-up): it owns
+the rollout, the DAgger scalars and the export; the algorithm does the rest."""
 
 from __future__ import annotations
 
@@ -14,11 +15,11 @@ from squid.distill.export import export_student
 from squid.distill.student import make_student
 from squid.distill.teacher_runs import TeacherSpec
 from squid.distill.teachers import MultiTeacher, build_multi_teacher
+from squid.rl.base import RunnerBase, init_distributed
 from squid.tunnels import TUNNEL_CLASSES
-from squid.utils.runner import NonFiniteLoss, atomic_torch_save
 
 
-class DAggerRunner:
+class DAggerRunner(RunnerBase):
     """Distill the tunnel-class teachers into the depth student with DAgger on a VecEnv.
 
     Args:
@@ -29,10 +30,12 @@ class DAggerRunner:
         device: learner device.
     """
 
+    tag = "distill"
+
     def __init__(self, env, cfg, teachers: list[TeacherSpec] | MultiTeacher, log_dir: str | None = None,
                  device: str = "cpu") -> None:
         self.env, self.cfg, self.device = env, cfg, torch.device(device)
-        self.world_size, self.rank = self._configure_distributed()
+        self.world_size, self.rank, _ = init_distributed(self.device)
         self.log_dir = log_dir if self.rank == 0 else None  # only rank 0 logs, saves and exports
         # under torchrun the CLI (--distributed) has already added the rank to the seed: ranks draw other data
         seed = int(cfg.seed)
@@ -46,24 +49,14 @@ class DAggerRunner:
         self.alg = DAgger(student, teacher, env.num_envs, cfg, self.device, seed)
         self.alg.broadcast_parameters()
         self.current_learning_iteration = 0  # the next iteration to run
+        self.save_interval = int(cfg.runner.save_interval)
         logger_cfg = {"num_steps_per_env": int(cfg.runner.num_steps_per_env), "algorithm": {},
                       "logger": cfg.runner.logger, "run_name": cfg.runner.run_name}
         self.logger = Logger(self.log_dir, logger_cfg, env.cfg, env.num_envs, self.world_size > 1, self.world_size,
                              self.rank, str(self.device))
         self.logger.git_status_repos.append(squid.__file__)
-        self._writer_ready = False
         self._episode_length = torch.zeros(env.num_envs, device=self.device)
         self._class_episodes = torch.zeros(2, len(TUNNEL_CLASSES), device=self.device)  # length sums, counts
-
-    def _configure_distributed(self) -> tuple[int, int]:
-        """Join torchrun's process group (NCCL on CUDA, gloo on the CPU) and return (world size, rank)."""
-        world_size = int(os.getenv("WORLD_SIZE", "1"))
-        if world_size > 1 and not torch.distributed.is_initialized():
-            backend = "nccl" if self.device.type == "cuda" else "gloo"
-            torch.distributed.init_process_group(backend=backend, rank=int(os.environ["RANK"]), world_size=world_size)
-        if torch.distributed.is_initialized():
-            return torch.distributed.get_world_size(), torch.distributed.get_rank()
-        return 1, 0
 
     def _check_obs(self, obs) -> tuple[int, tuple[int, int, int]]:
         """Return (proprio dim, depth (C, H, W)) after checking the env gives the student's groups."""
@@ -83,55 +76,37 @@ class DAggerRunner:
 
         ``max_time`` [s]: stop after the first iteration that ends past it, saving that iteration's checkpoint.
         """
-        deadline = time.time() + float(max_time) if max_time else None
-        if not self._writer_ready:
-            self.logger.init_logging_writer()
-            self._writer_ready = True
-        obs = self.env.get_observations().to(self.device)
+        super().learn(num_learning_iterations, max_time)
+
+    def start_learning(self) -> None:
+        """Read the observations and put the student in training mode."""
+        self._obs = self.env.get_observations().to(self.device)
         self.alg.train_mode()
-        start = self.current_learning_iteration
-        total = start + int(num_learning_iterations)
-        r, class_group = self.cfg.runner, self.cfg.obs.class_group
-        for it in range(start, total):
-            t0 = time.time()
-            self.alg.set_iteration(it)
-            with torch.inference_mode():
-                for _ in range(int(r.num_steps_per_env)):
-                    tunnel_class = obs[class_group].reshape(-1).long()  # the class the episode ran in
-                    actions = self.alg.act(obs)
-                    obs, rewards, dones, extras = self.env.step(actions.to(self.env.device))
-                    obs, rewards, dones = obs.to(self.device), rewards.to(self.device), dones.to(self.device)
-                    self.alg.process_env_step(obs, rewards, dones, extras)
-                    self.logger.process_env_step(rewards, dones, extras)
-                    self._track_episodes(dones, tunnel_class)
-            t1 = time.time()
-            try:
-                stats = self.alg.update()
-            except NonFiniteLoss as err:  # the student before the update is restored: save it as the last good one
-                where = ""
-                if self.log_dir is not None and it > 0:
-                    where = os.path.join(self.log_dir, f"model_{it - 1}.pt")
-                    self.save(where)
-                raise NonFiniteLoss(f"iteration {it}: {err}" + (f", saved in {where}" if where else "")) from None
-            t2 = time.time()
-            self.current_learning_iteration = it + 1
-            self._log(it, start, total, t1 - t0, t2 - t1, stats)
-            late = deadline is not None and self._past(deadline)
-            if self.log_dir is not None and (it % int(r.save_interval) == 0 or it == total - 1 or late):
-                self.save(os.path.join(self.log_dir, f"model_{it}.pt"))
-            if late:
-                print(f"[distill] time budget of {max_time:.0f} s used up after iteration {it}")
-                break
-        if self.log_dir is not None and r.export_on_finish:
+
+    def learning_iteration(self, it: int, first: int, total: int) -> None:
+        """Collect ``num_steps_per_env`` steps with the student (beta-mixed with the teachers), update, log."""
+        t0, obs = time.time(), self._obs
+        class_group = self.cfg.obs.class_group
+        self.alg.set_iteration(it)
+        with torch.inference_mode():
+            for _ in range(int(self.cfg.runner.num_steps_per_env)):
+                tunnel_class = obs[class_group].reshape(-1).long()  # the class the episode ran in
+                actions = self.alg.act(obs)
+                obs, rewards, dones, extras = self.env.step(actions.to(self.env.device))
+                obs, rewards, dones = obs.to(self.device), rewards.to(self.device), dones.to(self.device)
+                self.alg.process_env_step(obs, rewards, dones, extras)
+                self.logger.process_env_step(rewards, dones, extras)
+                self._track_episodes(dones, tunnel_class)
+        self._obs = obs
+        t1 = time.time()
+        stats = self.checked_update(it, self.alg.update)  # the student before a diverged update is restored
+        self._log(it, first, total, t1 - t0, time.time() - t1, stats)
+
+    def finish_learning(self) -> None:
+        """Export the student when the config asks for it (``runner.export_on_finish``)."""
+        if self.log_dir is not None and self.cfg.runner.export_on_finish:
             report = self.export(os.path.join(self.log_dir, "exported"))
             print(f"[distill] exported student, max error over {report['check_steps']} steps: {report['max_error']}")
-
-    def _past(self, deadline: float) -> bool:
-        """Return whether ``deadline`` has passed, on every rank alike (the flag is all-reduced)."""
-        late = torch.tensor([float(time.time() > deadline)], device=self.device)
-        if self.world_size > 1:
-            torch.distributed.all_reduce(late, op=torch.distributed.ReduceOp.MAX)
-        return bool(late.item() > 0)
 
     def _track_episodes(self, dones: torch.Tensor, tunnel_class: torch.Tensor) -> None:
         """Accumulate finished episodes' lengths per tunnel class (no host sync)."""
@@ -160,27 +135,22 @@ class DAggerRunner:
             sizes = ", ".join(f"{n} {s}" for n, s in zip(TUNNEL_CLASSES, self.alg.buffer.class_size))
             print(f"{'DAgger beta:':>40} {self.alg.beta:.3f}\n{'Buffer chunks:':>40} {sizes}")
 
-    def save(self, path: str, infos: dict | None = None) -> None:
-        """Write the student, optimiser, iteration, env state and teacher list to ``path`` atomically."""
-        saved = self.alg.save()
-        saved["iter"] = self.current_learning_iteration - 1  # the last completed iteration, as in model_<it>.pt
-        env_state = self.env.get_state() if hasattr(self.env, "get_state") else None
+    def checkpoint_state(self) -> dict:
+        """Return the student's, the optimiser's and beta's state."""
+        return self.alg.save()
+
+    def checkpoint_infos(self) -> dict:
+        """Add the teacher list to the env state: a checkpoint says which experts labelled it."""
         teachers = [{"tunnel_class": s.tunnel_class, "checkpoint": s.checkpoint, "task": s.task}
                     for s in self.teacher_specs]
-        saved["infos"] = {**(infos or {}), "env_state": env_state, "teachers": teachers}
-        atomic_torch_save(saved, path)
-        self.logger.save_model(path, saved["iter"])
+        return {**super().checkpoint_infos(), "teachers": teachers}
 
     def load(self, path: str, load_optimizer: bool = True) -> dict:
         """Restore a checkpoint written by ``save`` and continue after its iteration; return its infos."""
-        saved = torch.load(path, map_location=self.device, weights_only=True)
+        saved = self.read_checkpoint(path)
         self.alg.load(saved, load_optimizer=load_optimizer)
         self.alg.broadcast_parameters()
-        self.current_learning_iteration = int(saved["iter"]) + 1
-        env_state = (saved.get("infos") or {}).get("env_state")
-        if env_state is not None and hasattr(self.env, "set_state"):
-            self.env.set_state(env_state)
-        return saved.get("infos") or {}
+        return self.resume_from(saved)
 
     def export(self, path: str) -> dict:
         """Export the student (TorchScript + ONNX with explicit GRU state) to ``path`` and check it over 50 steps."""

@@ -7,7 +7,8 @@ import os
 from dataclasses import dataclass, field, replace
 
 from squid.tunnels import TUNNEL_CLASSES
-from squid.utils.helpers import find_checkpoint, find_run, load_run_config
+from squid.runs.config import load_run_config
+from squid.runs.folders import find_checkpoint, find_run
 
 
 class TeacherError(ValueError):

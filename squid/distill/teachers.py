@@ -11,7 +11,7 @@ from tensordict import TensorDict
 
 from squid.distill.teacher_runs import TeacherError, TeacherSpec
 from squid.tunnels import TUNNEL_CLASSES
-from squid.utils.training import ppo_runner_dict
+from squid.rl.config import ppo_runner_dict
 
 
 def teacher_actor_cfg(train_cfg: dict) -> tuple[dict, list[str]]:

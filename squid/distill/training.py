@@ -9,10 +9,9 @@ import sys
 from legged_gym_style_configs.squid.student_config import SquidStudentCfg
 from squid.distill.teacher_runs import resolve_teachers, single_teacher_specs
 from squid.utils.config import class_to_dict
-from squid.utils.helpers import (
-    apply_args, cli_summary, distributed_rank, find_checkpoint, find_run, finish_distributed, get_args, load_run_config,
-    new_run_dir, removed_if_no_checkpoint, restore_run_config, save_run_config,
-)
+from squid.runs.config import enable_student_inputs, load_run_config, restore_run_config, save_run_config
+from squid.runs.folders import find_checkpoint, find_run, new_run_dir, removed_if_no_checkpoint
+from squid.utils.helpers import apply_args, cli_summary, distributed_rank, finish_distributed, get_args
 
 DEFAULT_TASK = "squid_mixed"
 _OVERRIDE = re.compile(r"^(env|train)\.[^=]+=")
@@ -51,8 +50,8 @@ def distill(args) -> str:
 
     cfg = SquidStudentCfg()
     env_cfg, _ = task_registry.get_cfgs(args.task)
-    if hasattr(env_cfg, "depth"):
-        env_cfg.depth.enable = True  # the student sees depth; a task default, so the CLI may still override it
+    if hasattr(env_cfg, "depth"):  # a task default, so the CLI may still override it
+        enable_student_inputs(env_cfg)
     apply_args(env_cfg, cfg, args)
     r, resume_path = cfg.runner, None
     teachers = args.teachers

@@ -105,7 +105,7 @@ class HPKind(PolicyKind):
     def build(self, env):
         from rsl_rl.models import MLPModel
 
-        from squid.utils.training import ppo_runner_dict
+        from squid.rl.config import ppo_runner_dict
 
         posture_cfg, train_cfg = posture_cfgs(self.run)
         cfg = ppo_runner_dict(train_cfg)

@@ -15,7 +15,8 @@ from dataclasses import dataclass, field
 
 import torch
 
-from squid.utils.helpers import find_checkpoint, load_run_config
+from squid.runs.config import load_run_config
+from squid.runs.folders import find_checkpoint
 
 KINDS: dict[str, type] = {}
 ALGORITHM_KINDS = {"PPO": "ppo", "DAgger": "student"}  # train_cfg.algorithm.class_name -> kind
@@ -152,7 +153,7 @@ class PPOKind(PolicyKind):
 
         from squid.envs import task_registry
         from squid.utils.config import update_class_from_dict
-        from squid.utils.training import ppo_runner_dict
+        from squid.rl.config import ppo_runner_dict
 
         _, train_cfg = task_registry.get_cfgs(self.run.task)
         update_class_from_dict(train_cfg, self.run.config["train_cfg"])

@@ -15,10 +15,13 @@ import time
 
 import torch
 
+from squid.rl.base import Deadline
+from squid.rl.config import ppo_runner_dict
+from squid.rl.runner import SquidOnPolicyRunner
+from squid.runs.config import restore_run_config, save_run_config
+from squid.runs.folders import discard_run_without_checkpoint, find_checkpoint, find_run, new_run_dir
 from squid.tunnels import TUNNEL_CLASSES
-from squid.utils.helpers import (apply_args, discard_run_without_checkpoint, find_checkpoint, find_run, new_run_dir,
-                                 restore_run_config, save_run_config)
-from squid.utils.runner import SquidOnPolicyRunner
+from squid.utils.helpers import apply_args
 
 
 class ClassView:
@@ -61,7 +64,7 @@ class MultiExpertRunner:
     Args:
         env: a ``TunnelRobot`` whose grid columns cycle over ``classes``.
         classes: the tunnel classes, one learner each.
-        runner_cfgs: per class, the rsl-rl runner dict (``squid.utils.training.ppo_runner_dict``).
+        runner_cfgs: per class, the rsl-rl runner dict (``squid.rl.config.ppo_runner_dict``).
         env_cfgs: per class, the class's own env config (recorded by its logger).
         log_dirs: per class, its run folder (None: nothing is written).
         device: learner device.
@@ -112,7 +115,7 @@ class MultiExpertRunner:
         ``max_time`` [s]: stop after the first iteration that ends past it, saving every learner's checkpoint.
         """
         env, learners = self.env, self.learners
-        deadline = time.time() + float(max_time) if max_time else None
+        deadline = Deadline(max_time, env.device)
         if init_at_random_ep_len:
             env.episode_length_buf = torch.randint_like(env.episode_length_buf, high=int(env.max_episode_length))
         for r in learners.values():
@@ -136,12 +139,12 @@ class MultiExpertRunner:
                 for c, r in learners.items():
                     r.alg.compute_returns(obs[self.views[c].idx])
             collect = time.time() - t0
-            late = deadline is not None and time.time() > deadline
+            late = deadline.passed()
             for c, r in learners.items():
                 t1 = time.time()
-                loss = r.alg.update()
                 it = start[c] + k
-                r.current_learning_iteration = it
+                loss = r.update(it)
+                r.current_learning_iteration = it + 1  # the next iteration: model_<it>.pt holds it done
                 r.logger.log(it=it, start_it=start[c], total_it=start[c] + int(num_learning_iterations),
                              collect_time=collect, learn_time=time.time() - t1, loss_dict=loss,
                              learning_rate=r.alg.learning_rate, action_std=r.alg.get_policy().output_std, rnd_weight=None)
@@ -149,7 +152,8 @@ class MultiExpertRunner:
                 if r.logger.writer is not None and (it % int(r.cfg["save_interval"]) == 0 or last or late):
                     r.save(os.path.join(r.logger.log_dir, f"model_{it}.pt"))
             if late:
-                print(f"[train] time budget of {max_time:.0f} s used up after iteration {start[self.classes[0]] + k}")
+                print(f"[train] time budget of {deadline.seconds:.0f} s used up after iteration "
+                      f"{start[self.classes[0]] + k}")
                 break
         for r in learners.values():
             if r.logger.writer is not None:
@@ -174,7 +178,6 @@ def train_experts(args) -> list[str]:
     CLI's ``train.`` overrides, and writes ``logs/squid_<class>/<date>/`` as its own ``train.py`` run would.
     """
     from squid.envs import task_registry
-    from squid.utils.training import ppo_runner_dict
 
     if getattr(args, "distributed", False) or getattr(args, "load_run", None) not in (None, -1, "-1"):
         raise ValueError("--task=squid_experts takes neither --distributed nor --load_run (each class resumes its "

@@ -7,7 +7,7 @@ sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspa
 
 from squid.distill.teacher_runs import TeacherError  # noqa: E402
 from squid.distill.training import distill, parse_distill_args  # noqa: E402
-from squid.utils.runner import NonFiniteLoss  # noqa: E402
+from squid.rl.base import NonFiniteLoss  # noqa: E402
 
 if __name__ == "__main__":
     try:

@@ -6,8 +6,8 @@ import sys
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)))))
 
 from squid.utils.helpers import get_args  # noqa: E402
-from squid.utils.runner import NonFiniteLoss  # noqa: E402
-from squid.utils.training import train  # noqa: E402
+from squid.rl.base import NonFiniteLoss  # noqa: E402
+from squid.rl.training import train  # noqa: E402
 
 if __name__ == "__main__":
     try:

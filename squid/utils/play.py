@@ -17,8 +17,9 @@ import torch
 
 from squid import logs_dir
 from squid.utils.config import update_class_from_dict
-from squid.utils.helpers import find_checkpoint, find_run, load_run_config
-from squid.utils.training import ppo_runner_dict
+from squid.runs.config import load_run_config
+from squid.runs.folders import find_checkpoint, find_run
+from squid.rl.config import ppo_runner_dict
 
 EXPORT_DIR = "exported"
 EXPORT_ATOL = 1e-4  # [action units] largest |exported - PyTorch| accepted by check_exported_policy
@@ -175,7 +176,7 @@ def load_play_policy(env, run: PlayRun, train_cfg):
         raise ValueError(f"{run.run_dir}: unknown algorithm '{run.algorithm}' in config.json")
     from rsl_rl.runners import OnPolicyRunner
 
-    from squid.utils.runner import SquidOnPolicyRunner
+    from squid.rl.runner import SquidOnPolicyRunner
 
     cfg = ppo_runner_dict(train_cfg)
     runner = SquidOnPolicyRunner(env, cfg, log_dir=None, device=str(env.device))

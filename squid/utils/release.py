@@ -3,7 +3,7 @@
     python -m squid.utils.release logs/squid_circle/<run>/model_245.pt [more.pt ...]
 
 A PPO checkpoint is about a third model, two thirds Adam moments; play, evaluation, distillation teachers and
-export need only the models, and a resume from a release checkpoint restarts Adam (SquidOnPolicyRunner.load,
+export need only the models, and a resume from a release checkpoint restarts Adam (squid.rl.runner.SquidOnPolicyRunner.load,
 DAgger.load). The file is rewritten atomically in place.
 """
 
@@ -14,7 +14,7 @@ import os
 
 import torch
 
-from squid.utils.runner import atomic_torch_save
+from squid.utils.checkpoint import atomic_torch_save
 
 
 def release_checkpoint(path: str) -> tuple[int, int]:

@@ -12,8 +12,8 @@ from tensordict import TensorDict
 from legged_gym_style_configs.base.legged_robot_config import BaseConfig, LeggedRobotCfgPPO
 from legged_gym_style_configs.squid.student_config import SquidStudentCfg
 from squid.tunnels import TUNNEL_CLASSES
-from squid.utils.helpers import save_run_config
-from squid.utils.training import ppo_runner_dict
+from squid.runs.config import save_run_config
+from squid.rl.config import ppo_runner_dict
 
 NUM_ENVS = 8
 NUM_ACTIONS = 12

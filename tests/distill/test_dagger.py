@@ -146,7 +146,7 @@ def test_error_beta_decays_on_the_rollout_error_and_survives_save_load(logs):
 
 def test_a_nonfinite_loss_restores_the_student_and_raises(logs):
     """NaN teacher labels make the loss NaN: update() raises and the student keeps its weights from before."""
-    from squid.utils.runner import NonFiniteLoss
+    from squid.rl.base import NonFiniteLoss
 
     alg, env = make_alg(logs)
     rollout(alg, env)

@@ -8,7 +8,7 @@ from distill_helpers import DummyEnvCfg, DummyTunnelEnv
 from legged_gym_style_configs.base.legged_robot_config import LeggedRobotCfgPPO
 from squid.distill.training import distill, parse_distill_args
 from squid.envs import task_registry
-from squid.utils.helpers import load_run_config
+from squid.runs.config import load_run_config
 
 TASK = "distill_test_dummy"
 SMALL = ["train.runner.num_steps_per_env=8", "train.buffer.chunk_length=4", "train.buffer.capacity=64",

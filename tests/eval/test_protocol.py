@@ -96,7 +96,7 @@ def _fake_ppo(tmp_path, obs_dim):
     from rsl_rl.models import MLPModel
 
     from squid.envs import task_registry
-    from squid.utils.training import ppo_runner_dict
+    from squid.rl.config import ppo_runner_dict
 
     run = _run(tmp_path, f"ppo{obs_dim}")
     cfg = ppo_runner_dict(task_registry.get_cfgs("squid_circle")[1])

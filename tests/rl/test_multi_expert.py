@@ -17,7 +17,7 @@ def shared():
     from squid.envs import task_registry
     from squid.envs.squid.tunnel_robot import TunnelRobot
     from squid.rl.multi_expert import class_configs
-    from squid.utils.training import ppo_runner_dict
+    from squid.rl.config import ppo_runner_dict
 
     cfg, train = task_registry.get_cfgs("squid_experts")
     cfg.env.num_envs, cfg.sim.device = 8, "cpu"

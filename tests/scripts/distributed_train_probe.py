@@ -7,14 +7,14 @@ sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspa
 
 import torch  # noqa: E402
 
-from squid.utils import training  # noqa: E402
+from squid.rl import training  # noqa: E402
 from squid.utils.helpers import get_args  # noqa: E402
 
 
 def main() -> None:
     """Train, then write actor_rank<r>.pt and seed_rank<r>.txt into the dump folder (argv[1])."""
     dump = sys.argv.pop(1)
-    from squid.utils import runner as runner_mod
+    from squid.rl import runner as runner_mod
 
     captured = {}
     original = runner_mod.SquidOnPolicyRunner.learn

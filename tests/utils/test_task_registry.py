@@ -28,7 +28,7 @@ def test_unknown_task_raises_keyerror_listing_the_registered_ones(name):
 
 
 def test_make_env_with_an_unknown_task_fails_before_building_anything():
-    from squid.utils.training import make_env
+    from squid.rl.training import make_env
 
     with pytest.raises(KeyError, match="go2_flat"):
         make_env("nope")

@@ -25,10 +25,11 @@ ITERATION = 3
 def tiny_run(tmp_path_factory):
     """Return (logs_root, run_dir, env, runner): a go2_flat run folder with config.json and model_3.pt."""
     from squid.envs import task_registry
-    from squid.utils.helpers import save_run_config
+    from squid.runs.config import save_run_config
     from squid.utils.release import release_checkpoint
-    from squid.utils.runner import SquidOnPolicyRunner
-    from squid.utils.training import make_env, ppo_runner_dict
+    from squid.rl.runner import SquidOnPolicyRunner
+    from squid.rl.config import ppo_runner_dict
+    from squid.rl.training import make_env
 
     root = tmp_path_factory.mktemp("logs")
     run_dir = root / "go2_flat" / RUN_NAME
@@ -43,7 +44,7 @@ def tiny_run(tmp_path_factory):
     with torch.no_grad():  # a non-trivial normaliser, so the export check covers it
         runner.alg.actor.obs_normalizer._mean.uniform_(-0.5, 0.5)
         runner.alg.actor.obs_normalizer._std.uniform_(0.5, 2.0)
-    runner.current_learning_iteration = ITERATION
+    runner.current_learning_iteration = ITERATION + 1  # the next iteration: model_3.pt holds iteration 3 done
     runner.save(str(run_dir / f"model_{ITERATION}.pt"))
     release_checkpoint(str(run_dir / f"model_{ITERATION}.pt"))  # committed checkpoints carry no optimizer state
     return root, run_dir, env, runner

@@ -29,7 +29,7 @@ def student_run(tmp_path_factory):
         pytest.skip("task squid_mixed is not registered")
     from legged_gym_style_configs.squid.student_config import SquidStudentCfg
     from squid.distill.student import make_student
-    from squid.utils.helpers import save_run_config
+    from squid.runs.config import save_run_config
 
     root = tmp_path_factory.mktemp("logs")
     run_dir = root / "squid_student" / RUN_NAME

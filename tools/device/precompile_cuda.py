@@ -27,7 +27,7 @@ def build_envs() -> None:
     import torch
 
     from squid.envs import task_registry
-    from squid.utils.training import make_env
+    from squid.rl.training import make_env
 
     for task, opts in TASKS:
         cfg, tc = task_registry.get_cfgs(task)

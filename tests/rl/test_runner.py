@@ -14,9 +14,10 @@ import pytest
 import torch
 
 from legged_gym_style_configs.go2.go2_config import Go2FlatCfgPPO
-from squid.utils import runner as runner_module
-from squid.utils.runner import SquidOnPolicyRunner
-from squid.utils.training import ppo_runner_dict
+from squid.rl.base import NonFiniteLoss
+from squid.rl.config import ppo_runner_dict
+from squid.rl.runner import SquidOnPolicyRunner
+from squid.utils.checkpoint import atomic_torch_save
 
 REPO = Path(__file__).resolve().parents[2]
 TRAIN_PY = REPO / "squid" / "scripts" / "train.py"
@@ -30,19 +31,22 @@ def _linear_shapes(module):
     return [tuple(m.weight.shape) for m in module.modules() if isinstance(m, torch.nn.Linear)]
 
 
-def test_runner_dict_follows_the_ppo_config():
-    d = ppo_runner_dict(Go2FlatCfgPPO())
-    assert d["num_steps_per_env"] == 24 and d["save_interval"] == 50
-    assert d["obs_groups"] == {"actor": ["policy"], "critic": ["critic"]}
-    assert d["algorithm"]["class_name"] == "PPO"
-    assert d["algorithm"]["learning_rate"] == 1.0e-3 and d["algorithm"]["gamma"] == 0.99
-    assert d["algorithm"]["num_learning_epochs"] == 5 and d["algorithm"]["desired_kl"] == 0.01
-    for model in ("actor", "critic"):
-        assert d[model]["class_name"] == "MLPModel"
-        assert d[model]["hidden_dims"] == [512, 256, 128] and d[model]["activation"] == "tanh"
-    assert d["actor"]["distribution_cfg"]["init_std"] == 1.0
-    assert "distribution_cfg" not in d["critic"]
-    json.dumps(d)
+def test_the_runner_is_built_as_the_ppo_config_says(env):
+    """Every section of the PPO config reaches the rsl-rl objects it describes (sizes, activation, rates, rollout)."""
+    cfg = Go2FlatCfgPPO()
+    cfg.policy.actor_hidden_dims, cfg.policy.critic_hidden_dims = [32, 16], [24]
+    cfg.policy.activation, cfg.policy.init_noise_std = "elu", 0.5
+    cfg.algorithm.learning_rate, cfg.runner.num_steps_per_env = 3.0e-4, 5
+    d = ppo_runner_dict(cfg)
+    json.dumps(d)  # the dict is logged as the run's config: plain values only
+    runner = SquidOnPolicyRunner(env, d, log_dir=None, device="cpu")
+    policy_dim, critic_dim = env.get_observations()["policy"].shape[-1], env.get_observations()["critic"].shape[-1]
+    assert _linear_shapes(runner.alg.actor) == [(32, policy_dim), (16, 32), (env.num_actions, 16)]
+    assert _linear_shapes(runner.alg.critic) == [(24, critic_dim), (1, 24)]
+    assert any(isinstance(m, torch.nn.ELU) for m in runner.alg.actor.modules())
+    assert runner.alg.optimizer.param_groups[0]["lr"] == 3.0e-4
+    torch.testing.assert_close(runner.alg.actor.distribution.std_param, torch.full((env.num_actions,), 0.5))
+    assert runner.alg.storage.num_transitions_per_env == 5
 
 
 def test_rsl_rl_runs_two_iterations_and_saves(env, tmp_path):
@@ -55,7 +59,7 @@ def test_rsl_rl_runs_two_iterations_and_saves(env, tmp_path):
     steps_before = env.common_step_counter
     runner.learn(num_learning_iterations=2)
     assert env.common_step_counter - steps_before == 2 * 24
-    assert runner.current_learning_iteration == 1
+    assert runner.current_learning_iteration == 2  # the next iteration to run
     after = runner.alg.actor.state_dict()
     assert any(not torch.equal(before[k], after[k]) for k in before), "two PPO updates changed no weight"
     assert all(torch.isfinite(v).all() for v in after.values())
@@ -76,12 +80,12 @@ def _small_runner_dict():
 
 @pytest.fixture(scope="module")
 def trained(go2_env):
-    """A runner after one (short) PPO iteration, its iteration counter set to 7; shared by the checkpoint tests."""
+    """A runner after one (short) PPO iteration, as after iteration 7; shared by the checkpoint tests."""
     with torch.inference_mode():
         go2_env.reset_idx(torch.ones(go2_env.num_envs, dtype=torch.bool))
     runner = SquidOnPolicyRunner(go2_env, _small_runner_dict(), log_dir=None, device="cpu")
     runner.learn(num_learning_iterations=1)  # no log dir: nothing is written, weights and optimizer move
-    runner.current_learning_iteration = 7
+    runner.current_learning_iteration = 8  # the next iteration: its checkpoint is model_7.pt
     return runner
 
 
@@ -143,20 +147,20 @@ def test_a_failing_save_leaves_the_previous_checkpoint_intact(trained, tmp_path,
         raise OSError("No space left on device")
 
     monkeypatch.setattr(torch, "save", broken_save)
-    monkeypatch.setattr(a, "current_learning_iteration", 8)
+    monkeypatch.setattr(a, "current_learning_iteration", 9)
     with pytest.raises(OSError, match="No space"):
         a.save(str(path))
     assert path.read_bytes() == old
     assert sorted(os.listdir(tmp_path)) == ["model_7.pt"]
     monkeypatch.undo()
     assert torch.load(path, weights_only=False)["iter"] == 7
-    runner_module.atomic_torch_save({"x": 1}, str(path))  # and a working save still replaces it
+    atomic_torch_save({"x": 1}, str(path))  # and a working save still replaces it
     assert torch.load(path, weights_only=False) == {"x": 1}
 
 
 def test_train_resume_without_runs_names_the_experiment(tmp_path, monkeypatch):
     """train(): the resume lookup fails with a FileNotFoundError naming the experiment and the logs root."""
-    from squid.utils import training
+    from squid.rl import training
     from squid.utils.helpers import get_args
 
     monkeypatch.setenv("SQUID_LOGS_DIR", str(tmp_path))
@@ -248,7 +252,7 @@ def test_a_diverged_update_stops_the_run_with_the_last_good_weights_saved(go2_en
 
     monkeypatch.setattr(PPO, "update", diverging_update)
     runner = SquidOnPolicyRunner(go2_env, _small_runner_dict(), log_dir=str(tmp_path), device="cpu")
-    with pytest.raises(runner_module.NonFiniteLoss, match="iteration 1 gave a non-finite weight") as err:
+    with pytest.raises(NonFiniteLoss, match="iteration 1: PPO update gave a non-finite weight") as err:
         runner.learn(num_learning_iterations=3)
     assert "model_0.pt" in str(err.value)
     saved = torch.load(tmp_path / "model_0.pt", weights_only=True)

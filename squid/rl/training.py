@@ -4,28 +4,10 @@ from __future__ import annotations
 
 import os
 
-from squid.utils.config import class_to_dict
-from squid.utils.helpers import (apply_args, cli_summary, distributed_rank, find_checkpoint, find_run, finish_distributed,
-                                 new_run_dir, removed_if_no_checkpoint, restore_run_config,
-                                 save_run_config)
-
-
-def ppo_runner_dict(train_cfg) -> dict:
-    """Map a ``LeggedRobotCfgPPO`` instance onto rsl-rl 5.5.1's OnPolicyRunner dict."""
-    p, r = train_cfg.policy, train_cfg.runner
-    distribution = {"class_name": "GaussianDistribution", "init_std": p.init_noise_std, "std_type": "scalar"}
-    return {
-        "num_steps_per_env": int(r.num_steps_per_env),
-        "save_interval": int(r.save_interval),
-        "obs_groups": {k: list(v) for k, v in r.obs_groups.items()},
-        "run_name": r.run_name,
-        "logger": r.logger,
-        "algorithm": {"class_name": "PPO", **class_to_dict(train_cfg.algorithm)},
-        "actor": {"class_name": "MLPModel", "hidden_dims": list(p.actor_hidden_dims), "activation": p.activation,
-                  "obs_normalization": bool(p.obs_normalization), "distribution_cfg": distribution},
-        "critic": {"class_name": "MLPModel", "hidden_dims": list(p.critic_hidden_dims), "activation": p.activation,
-                   "obs_normalization": bool(p.obs_normalization)},
-    }
+from squid.rl.config import ppo_runner_dict
+from squid.runs.config import restore_run_config, save_run_config
+from squid.runs.folders import find_checkpoint, find_run, new_run_dir, removed_if_no_checkpoint
+from squid.utils.helpers import apply_args, cli_summary, distributed_rank, finish_distributed
 
 
 def make_env(task: str, args=None, env_cfg=None, train_cfg=None):
@@ -43,9 +25,8 @@ def make_env(task: str, args=None, env_cfg=None, train_cfg=None):
 
 def train(args) -> str:
     """Train a task with PPO as the arguments say; return the run folder."""
-    from squid.utils.runner import SquidOnPolicyRunner, TimeBudgetReached
-
     from squid.envs import task_registry
+    from squid.rl.runner import SquidOnPolicyRunner
 
     if args.task == "squid_experts":  # every expert in one process, one run folder per class
         from squid.rl.multi_expert import train_experts
@@ -80,10 +61,7 @@ def train(args) -> str:
             print(f"[train] resumed from {resume_path} at iteration {runner.current_learning_iteration}")
         if rank == 0:
             print(f"[train] task {args.task}: {env.num_envs} envs on {env.device}, logging to {run_dir}")
-        runner.set_time_budget(getattr(args, "max_time", None))
-        try:
-            runner.learn(num_learning_iterations=int(r.max_iterations), init_at_random_ep_len=True)
-        except TimeBudgetReached:
-            pass  # the checkpoint of the last iteration is saved; resume with --resume
+        # a time budget (--max_time) ends learn early with that iteration's checkpoint: resume with --resume
+        runner.learn(int(r.max_iterations), init_at_random_ep_len=True, max_time=getattr(args, "max_time", None))
     finish_distributed()
     return os.path.abspath(run_dir) if run_dir else ""

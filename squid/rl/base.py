@@ -1,0 +1,180 @@
+"""What the PPO runner and the DAgger runner share: torchrun set-up, the wall-time budget, the iteration loop,
+and checkpoints that carry the env's state.
+
+``RunnerBase.learn`` runs ``learning_iteration(it)`` (the subclass's rollout, update and log) for each
+iteration, saves ``model_<it>.pt`` every ``save_interval`` iterations, after the last one and after the first
+iteration that ends past the time budget, and stops there. ``current_learning_iteration`` is always the next
+iteration to run: a checkpoint ``model_<N>.pt`` holds iteration N done, and a resume from it starts at N + 1.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import time
+
+import torch
+
+from squid.utils.checkpoint import atomic_torch_save
+
+
+class NonFiniteLoss(RuntimeError):
+    """Raised when an update gave a NaN/inf loss or weights; the weights before it have been restored and saved."""
+
+
+def all_finite(tensors) -> bool:
+    """Return whether every tensor is finite everywhere (one host read)."""
+    flags = [torch.isfinite(t).all() for t in tensors]
+    return bool(torch.stack(flags).all()) if flags else True
+
+
+def non_finite_keys(losses: dict) -> list[str]:
+    """Return the names of the losses that are NaN or infinite, sorted."""
+    return sorted(k for k, v in losses.items() if not math.isfinite(float(v)))
+
+
+def distributed() -> bool:
+    """Return whether this process is one of several torch.distributed ranks."""
+    return torch.distributed.is_initialized() and torch.distributed.get_world_size() > 1
+
+
+def init_distributed(device) -> tuple[int, int, int]:
+    """Join torchrun's process group (NCCL on CUDA, gloo on the CPU) once; return (world size, rank, local rank).
+
+    torchrun's WORLD_SIZE/RANK/LOCAL_RANK say whether and as which rank to join; without them (or with a group
+    that a test set up itself) nothing is initialised here. The gloo backend lets the distributed path be tested
+    without GPUs. On CUDA each process drives the GPU of its local rank, as rsl-rl expects.
+    """
+    device = torch.device(device)
+    world, local = int(os.getenv("WORLD_SIZE", "1")), int(os.getenv("LOCAL_RANK", "0"))
+    if world > 1 and not torch.distributed.is_initialized():
+        if device.type == "cuda":
+            if device != torch.device(f"cuda:{local}"):
+                raise ValueError(f"device '{device}' does not match the GPU of local rank {local} (cuda:{local})")
+            torch.cuda.set_device(local)
+        backend = "nccl" if device.type == "cuda" else "gloo"
+        torch.distributed.init_process_group(backend=backend, rank=int(os.environ["RANK"]), world_size=world)
+    if torch.distributed.is_initialized():
+        return torch.distributed.get_world_size(), torch.distributed.get_rank(), local
+    return 1, 0, 0
+
+
+class Deadline:
+    """A wall-time budget (``--max_time`` [s], for fixed-length machine leases); None or 0 means none.
+
+    ``passed()`` is all-reduced under torch.distributed, so that every rank stops after the same iteration.
+    """
+
+    def __init__(self, seconds: float | None, device) -> None:
+        self.seconds = float(seconds) if seconds else None
+        self.at = time.time() + self.seconds if self.seconds else None
+        self.device = device
+
+    def passed(self) -> bool:
+        """Return whether the budget is used up (on every rank alike)."""
+        if self.at is None:
+            return False
+        late = torch.tensor([float(time.time() > self.at)], device=self.device)
+        if distributed():
+            torch.distributed.all_reduce(late, op=torch.distributed.ReduceOp.MAX)
+        return bool(late.item() > 0)
+
+
+class RunnerBase:
+    """The loop, time budget and checkpoints of a runner; subclasses bring the algorithm.
+
+    A subclass sets ``env``, ``device``, ``logger`` (rsl-rl's ``Logger``), ``save_interval`` and
+    ``current_learning_iteration`` and implements ``start_learning``, ``learning_iteration``,
+    ``checkpoint_state`` (the algorithm's dict for ``model_<it>.pt``) and ``load``.
+    """
+
+    tag = "train"  # the prefix of the runner's console lines
+
+    def learn(self, num_learning_iterations: int, max_time: float | None = None, **start) -> None:
+        """Run ``num_learning_iterations`` iterations from ``current_learning_iteration``; ``start`` goes to
+        ``start_learning``. ``max_time`` [s]: stop after the first iteration that ends past it, with its checkpoint."""
+        deadline = Deadline(max_time, self.device)
+        self.start_learning(**start)
+        if not getattr(self, "_writer_ready", False):  # one events file per runner, also over several learn calls
+            self.logger.init_logging_writer()
+            self._writer_ready = True
+        first = self.current_learning_iteration
+        total = first + int(num_learning_iterations)
+        for it in range(first, total):
+            self.learning_iteration(it, first, total)
+            self.current_learning_iteration = it + 1
+            late = deadline.passed()
+            if self.writes and (it % int(self.save_interval) == 0 or it == total - 1 or late):
+                self.save(self.checkpoint_path(it))
+            if late:
+                saved = f": saved {self.checkpoint_path(it)}" if self.writes else ""
+                print(f"[{self.tag}] time budget of {deadline.seconds:.0f} s used up after iteration {it}{saved}")
+                break
+        self.finish_learning()
+
+    def start_learning(self, **kwargs) -> None:
+        """Prepare the first iteration of a ``learn`` call (train mode, observations)."""
+
+    def learning_iteration(self, it: int, first: int, total: int) -> None:
+        """Run iteration ``it``: rollout, update (through ``checked_update``), log."""
+        raise NotImplementedError
+
+    def finish_learning(self) -> None:
+        """Wrap up after the last iteration of a ``learn`` call."""
+
+    # ------------------------------------------------------------------------------------------ updates
+    def checked_update(self, it: int, update):
+        """Return ``update()``; when it raises ``NonFiniteLoss`` (its weights before are restored), save them as
+        ``model_<it - 1>.pt`` and stop the run naming the iteration and the file.
+
+        The alternative, training on (and saving) diverged weights until the next NaN observation stops the run,
+        loses everything since the last save.
+        """
+        try:
+            return update()
+        except NonFiniteLoss as err:
+            where = ""
+            if self.writes and it > 0:
+                self.current_learning_iteration = it  # the checkpoint holds iteration it - 1 done
+                where = f"; the weights before it are saved in {self.checkpoint_path(it - 1)}"
+                self.save(self.checkpoint_path(it - 1))
+            raise NonFiniteLoss(f"iteration {it}: {err}{where}") from None
+
+    # ------------------------------------------------------------------------------------------ checkpoints
+    @property
+    def writes(self) -> bool:
+        """Return whether this runner writes checkpoints (a log folder is set, and this is rank 0)."""
+        return self.logger.log_dir is not None and not self.logger.disable_logs
+
+    def checkpoint_path(self, it: int) -> str:
+        """Return the path of ``model_<it>.pt`` in the log folder."""
+        return os.path.join(self.logger.log_dir, f"model_{it}.pt")
+
+    def checkpoint_state(self) -> dict:
+        """Return the algorithm's state for a checkpoint (models, optimizer, ...)."""
+        raise NotImplementedError
+
+    def checkpoint_infos(self) -> dict:
+        """Return the ``infos`` entries a checkpoint adds to the algorithm's state: the env's resumable state."""
+        return {"env_state": self.env.get_state() if hasattr(self.env, "get_state") else None}
+
+    def save(self, path: str, infos: dict | None = None) -> None:
+        """Write the algorithm's state, the last completed iteration and ``infos`` + env state atomically."""
+        saved = self.checkpoint_state()
+        saved["iter"] = self.current_learning_iteration - 1
+        saved["infos"] = {**(infos or {}), **self.checkpoint_infos()}
+        atomic_torch_save(saved, path)
+        self.logger.save_model(path, saved["iter"])
+
+    def read_checkpoint(self, path: str, map_location=None) -> dict:
+        """Return a checkpoint's dict (tensors only: ``weights_only``)."""
+        return torch.load(path, weights_only=True, map_location=map_location or self.device)
+
+    def resume_from(self, saved: dict) -> dict:
+        """Continue after the checkpoint's iteration and give the env its saved state; return the infos."""
+        self.current_learning_iteration = int(saved["iter"]) + 1
+        infos = saved.get("infos") or {}
+        env_state = infos.get("env_state")
+        if env_state is not None and hasattr(self.env, "set_state"):
+            self.env.set_state(env_state)
+        return infos
