@@ -23,7 +23,7 @@ def example_inputs(student: StudentPolicy, generator: torch.Generator | None = N
     return proprio, depth, student.initial_hidden(1, "cpu")
 
 
-def _onnx_runner(path: str):
+def onnx_runner(path: str):
     """Return a function (proprio, depth, h) -> (actions, h_out) that runs the ONNX file (onnxruntime if present)."""
     try:
         import onnxruntime as ort
@@ -42,27 +42,38 @@ def _onnx_runner(path: str):
     return step
 
 
-def check_export(student: StudentPolicy, jit_path: str, onnx_path: str, num_steps: int = 50, seed: int = 0) -> dict:
-    """Return the largest action and GRU-state differences of the exports from PyTorch over a ``num_steps`` sequence."""
+def export_errors(student: StudentPolicy, jit_path: str, onnx_path: str, sequences) -> dict[str, float]:
+    """Step the PyTorch student and both exports through each sequence of batch-1 (proprio, depth) inputs.
+
+    Each sequence starts from a zero GRU state that every model carries through its steps, so the state path
+    is checked too. Returns the largest |export - PyTorch| over actions and states, per format.
+    """
     model = student.export_copy()
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", DeprecationWarning)
-        jit = torch.jit.load(jit_path)
-    onnx_step = _onnx_runner(onnx_path)
-    g = torch.Generator().manual_seed(seed)
-    h_ref = h_jit = model.initial_hidden(1, "cpu")
-    h_onnx = h_ref.numpy()
+        jit = torch.jit.load(jit_path, map_location="cpu")
+    onnx_step = onnx_runner(onnx_path)
     err = {"jit": 0.0, "onnx": 0.0}
-    with torch.no_grad():
-        for _ in range(num_steps):
-            proprio, depth, _ = example_inputs(model, g)
-            a_ref, h_ref = model(proprio, depth, h_ref)
-            a_jit, h_jit = jit(proprio, depth, h_jit)
-            a_onnx, h_onnx = onnx_step(proprio.numpy(), depth.numpy(), h_onnx)
-            err["jit"] = max(err["jit"], (a_jit - a_ref).abs().max().item(), (h_jit - h_ref).abs().max().item())
-            err["onnx"] = max(err["onnx"], float(np.abs(a_onnx - a_ref.numpy()).max()),
-                              float(np.abs(h_onnx - h_ref.numpy()).max()))
+    with torch.inference_mode():
+        for sequence in sequences:
+            h_ref = h_jit = model.initial_hidden(1, "cpu")
+            h_onnx = h_ref.numpy()
+            for proprio, depth in sequence:
+                a_ref, h_ref = model(proprio, depth, h_ref)
+                a_jit, h_jit = jit(proprio, depth, h_jit)
+                a_onnx, h_onnx = onnx_step(proprio.numpy(), depth.numpy(), h_onnx)
+                err["jit"] = max(err["jit"], float((a_jit - a_ref).abs().max()), float((h_jit - h_ref).abs().max()))
+                err["onnx"] = max(err["onnx"], float(np.abs(a_onnx - a_ref.numpy()).max()),
+                                  float(np.abs(h_onnx - h_ref.numpy()).max()))
     return err
+
+
+def check_export(student: StudentPolicy, jit_path: str, onnx_path: str, num_steps: int = 50, seed: int = 0) -> dict:
+    """Return the largest action and GRU-state differences of the exports from PyTorch over a ``num_steps``
+    sequence of random inputs (``example_inputs``)."""
+    g = torch.Generator().manual_seed(seed)
+    sequence = [example_inputs(student, g)[:2] for _ in range(num_steps)]
+    return export_errors(student, jit_path, onnx_path, [sequence])
 
 
 def _export_onnx(model: StudentPolicy, inputs: tuple, path: str) -> None:

@@ -6,9 +6,9 @@ import glob
 import os
 from dataclasses import dataclass, field, replace
 
+from squid.runs.folders import find_run
+from squid.runs.run import Run, open_run
 from squid.tunnels import TUNNEL_CLASSES
-from squid.runs.config import load_run_config
-from squid.runs.folders import find_checkpoint, find_run
 
 
 class TeacherError(ValueError):
@@ -30,6 +30,12 @@ class TeacherSpec:
     def class_index(self) -> int:
         """Return the index of the tunnel class in ``squid.tunnels.TUNNEL_CLASSES``."""
         return TUNNEL_CLASSES.index(self.tunnel_class)
+
+    @classmethod
+    def of_run(cls, run: Run, tunnel_class: str) -> "TeacherSpec":
+        """Return the spec of an expert run (``squid.runs.run.Run``) as the teacher of ``tunnel_class``."""
+        return cls(tunnel_class, run.checkpoint, run.run_dir, run.task, run.config.get("train_cfg") or {},
+                   run.config.get("env_cfg") or {})
 
 
 def expert_class(config: dict) -> str | None:
@@ -55,42 +61,36 @@ def _expand(patterns: list[str]) -> list[tuple[str, bool]]:
 
 def _spec_from(path: str, named: bool, notes: list[str]) -> TeacherSpec | None:
     """Return the spec of one path, None (with a note) for things that are not teachers, or raise."""
-    if os.path.isfile(path):
-        if not path.endswith(".pt"):
-            notes.append(f"skipped {path}: not a checkpoint")
-            return None
-        run_dir, checkpoint = os.path.dirname(os.path.abspath(path)), os.path.abspath(path)
-    elif os.path.isfile(os.path.join(path, "config.json")):
-        run_dir = os.path.abspath(path)
+    if os.path.isfile(path) and not path.endswith(".pt"):
+        notes.append(f"skipped {path}: not a checkpoint")
+        return None
+    if not os.path.isfile(path) and not os.path.isfile(os.path.join(path, "config.json")):
+        # an experiment folder (logs/<experiment>): its latest run, skipped if it is not a tunnel expert
         try:
-            checkpoint = find_checkpoint(run_dir)
-        except FileNotFoundError as exc:
-            raise TeacherError(f"teacher run {run_dir} has no checkpoint: {exc}") from None
-    else:  # an experiment folder (logs/<experiment>): its latest run, skipped if it is not a tunnel expert
-        try:
-            run = find_run(os.path.abspath(path))
+            run_dir = find_run(os.path.abspath(path))
         except FileNotFoundError:
             notes.append(f"skipped {path}: no run folders")
             return None
-        if not os.path.isfile(os.path.join(run, "config.json")):
-            notes.append(f"skipped {path}: its latest run {run} has no config.json")
+        if not os.path.isfile(os.path.join(run_dir, "config.json")):
+            notes.append(f"skipped {path}: its latest run {run_dir} has no config.json")
             return None
-        return _spec_from(run, False, notes)
+        return _spec_from(run_dir, False, notes)
     try:
-        config = load_run_config(run_dir)
+        run = open_run(path, kind="ppo")  # a teacher is an expert; a student run is told by its tunnel classes
     except FileNotFoundError as exc:
-        raise TeacherError(f"teacher checkpoint {checkpoint}: {exc}") from None
-    cls = expert_class(config)
+        where = f"teacher checkpoint {os.path.abspath(path)}" if os.path.isfile(path) else \
+            f"teacher run {os.path.abspath(path)} has no checkpoint"
+        raise TeacherError(f"{where}: {exc}") from None
+    cls = expert_class(run.config)
     if cls is None:
-        msg = f"{run_dir} is not a tunnel expert (its env_cfg.tunnel.tunnel_classes is not one class)"
+        msg = f"{run.run_dir} is not a tunnel expert (its env_cfg.tunnel.tunnel_classes is not one class)"
         if named:
             raise TeacherError(msg)
         notes.append(f"skipped {msg}")
         return None
     if cls not in TUNNEL_CLASSES:
-        raise TeacherError(f"teacher {run_dir} has unknown tunnel class '{cls}'; known: {', '.join(TUNNEL_CLASSES)}")
-    return TeacherSpec(cls, checkpoint, run_dir, str(config.get("task")), config.get("train_cfg") or {},
-                       config.get("env_cfg") or {})
+        raise TeacherError(f"teacher {run.run_dir} has unknown tunnel class '{cls}'; known: {', '.join(TUNNEL_CLASSES)}")
+    return TeacherSpec.of_run(run, cls)
 
 
 def single_teacher_specs(patterns: list[str], teacher_class: str, tunnel_classes=TUNNEL_CLASSES,

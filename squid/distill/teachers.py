@@ -2,56 +2,26 @@
 
 from __future__ import annotations
 
-from types import SimpleNamespace
-
 import torch
 import torch.nn as nn
 from rsl_rl.models import MLPModel
 from tensordict import TensorDict
 
 from squid.distill.teacher_runs import TeacherError, TeacherSpec
+from squid.runs.policy import ppo_actor, read_checkpoint
 from squid.tunnels import TUNNEL_CLASSES
-from squid.rl.config import ppo_runner_dict
-
-
-def teacher_actor_cfg(train_cfg: dict) -> tuple[dict, list[str]]:
-    """Return (actor model kwargs, actor obs groups) of a PPO run from its saved train config."""
-    try:
-        ns = SimpleNamespace(**{k: SimpleNamespace(**train_cfg[k]) for k in ("policy", "runner", "algorithm")})
-        runner = ppo_runner_dict(ns)
-    except (KeyError, TypeError, AttributeError) as exc:
-        raise TeacherError(f"teacher train config lacks a PPO policy/runner/algorithm entry ({exc!r})") from None
-    actor = {k: v for k, v in runner["actor"].items() if k != "class_name"}
-    return actor, list(runner["obs_groups"]["actor"])
 
 
 def load_teacher(spec: TeacherSpec, obs: TensorDict, num_actions: int, device: str | torch.device) -> MLPModel:
-    """Build a teacher's PPO actor as its run trained it, check it fits the env's observations, and load it."""
-    actor_cfg, groups = teacher_actor_cfg(spec.train_cfg)
+    """Build a teacher's PPO actor as its run trained it, check it fits the env's observations, and load it
+    (``squid.runs.policy.ppo_actor``); frozen, in eval mode."""
     name = f"teacher '{spec.tunnel_class}' ({spec.checkpoint})"
-    absent = [g for g in groups if g not in obs.keys()]
-    if absent:
-        raise TeacherError(f"{name} reads observation groups {absent} that the env does not provide")
     try:
-        saved = torch.load(spec.checkpoint, map_location=device, weights_only=True)
-    except (OSError, RuntimeError) as exc:
-        raise TeacherError(f"{name}: cannot read checkpoint ({exc})") from None
-    if not isinstance(saved, dict) or "actor_state_dict" not in saved:
-        raise TeacherError(f"{name} is not an rsl-rl PPO checkpoint (no actor_state_dict)")
-    model = MLPModel(obs, {"actor": groups}, "actor", num_actions, **actor_cfg).to(device)
-    expected, state = model.state_dict(), saved["actor_state_dict"]
-    if set(expected) != set(state):
-        diff = sorted(set(expected) ^ set(state))
-        raise TeacherError(f"{name}: actor keys differ from its run config's model ({diff[:4]})")
-    for key, value in expected.items():
-        if tuple(state[key].shape) != tuple(value.shape):
-            raise TeacherError(
-                f"{name}: '{key}' has shape {tuple(state[key].shape)} but the env gives {tuple(value.shape)} "
-                f"(obs groups {groups} = {model.obs_dim} dims, {num_actions} actions): observation layout differs"
-            )
-    model.load_state_dict(state, strict=True)
-    model.eval().requires_grad_(False)
-    return model
+        state = read_checkpoint(spec.checkpoint, "actor_state_dict", device)["actor_state_dict"]
+        model = ppo_actor(spec.train_cfg, state, obs, num_actions, device)
+    except ValueError as exc:
+        raise TeacherError(f"{name}: {exc}") from None
+    return model.requires_grad_(False)
 
 
 class MultiTeacher(nn.Module):

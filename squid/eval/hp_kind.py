@@ -14,7 +14,7 @@ import copy
 import torch
 from tensordict import TensorDict
 
-from squid.eval.policies import PolicyKind, register_kind
+from squid.eval.kinds import PolicyKind, register_kind
 
 
 class _PostureView:
@@ -64,16 +64,15 @@ class HPActor:
         self.planner.reset(dones)
 
 
-def posture_cfgs(run):
-    """Return go2_posture's (env_cfg, train_cfg) with the run's saved values written in."""
+def posture_env_cfg(run):
+    """Return go2_posture's env config with the run's saved values written in (its observation scales)."""
     from squid.envs import task_registry
     from squid.utils.config import update_class_from_dict
 
-    env_cfg, train_cfg = task_registry.get_cfgs("go2_posture")
+    env_cfg, _ = task_registry.get_cfgs("go2_posture")
     update_class_from_dict(env_cfg, copy.deepcopy(run.config["env_cfg"]))
-    update_class_from_dict(train_cfg, copy.deepcopy(run.config["train_cfg"]))
     env_cfg.noise.add_noise = False  # evaluation observations are clean, as for every other kind
-    return env_cfg, train_cfg
+    return env_cfg
 
 
 @register_kind("hp")
@@ -103,16 +102,14 @@ class HPKind(PolicyKind):
         env_cfg.height_scan.enable = False  # the planner casts its own two-layer map
 
     def build(self, env):
-        from rsl_rl.models import MLPModel
+        from squid.runs.policy import ppo_actor, ppo_actor_cfg, read_checkpoint
 
-        from squid.rl.config import ppo_runner_dict
-
-        posture_cfg, train_cfg = posture_cfgs(self.run)
-        cfg = ppo_runner_dict(train_cfg)
-        if list(cfg["obs_groups"]["actor"]) != ["policy"]:
-            raise ValueError(f"hp:{self.run.label}: the posture actor reads {cfg['obs_groups']['actor']}, "
-                             "HP builds only the 'policy' group")
-        state = torch.load(self.run.checkpoint, map_location=env.device, weights_only=True)["actor_state_dict"]
+        posture_cfg = posture_env_cfg(self.run)
+        train_cfg = self.run.config["train_cfg"]
+        groups = ppo_actor_cfg(train_cfg)[1]
+        if groups != ["policy"]:
+            raise ValueError(f"hp:{self.run.label}: the posture actor reads {groups}, HP builds only the 'policy' group")
+        state = read_checkpoint(self.run.checkpoint, "actor_state_dict", env.device)["actor_state_dict"]
         actor = HPActor(env, None, posture_cfg)
         x = actor.observation()
         want = int(state["mlp.0.weight"].shape[1])
@@ -120,10 +117,6 @@ class HPKind(PolicyKind):
             raise ValueError(f"hp:{self.run.label}: the posture policy takes {want} values, the HP observation has "
                              f"{x.shape[-1]} ({dict(actor.group.slices)})")
         obs = TensorDict({"policy": x}, batch_size=[env.num_envs], device=env.device)
-        actor_cfg = {k: v for k, v in cfg["actor"].items() if k != "class_name"}
-        model = MLPModel(obs, {"actor": ["policy"]}, "actor", env.num_actions, **actor_cfg).to(env.device)
-        model.load_state_dict(state)
-        model.eval()
-        actor.policy = model
+        actor.policy = ppo_actor(train_cfg, state, obs, env.num_actions, env.device)
         actor.planner.reset(torch.ones(env.num_envs, dtype=torch.bool, device=env.device))
         return actor

@@ -11,7 +11,7 @@ import sys
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)))))
 
 from squid.utils.helpers import get_args  # noqa: E402
-from squid.utils.play import play  # noqa: E402
+from squid.viz.play import play  # noqa: E402
 from squid.viz.rerun_logger import how_to_open  # noqa: E402
 
 PLAY_ARGS = [

@@ -129,16 +129,18 @@ def posture_run(tmp_path_factory):
 
 
 def test_hp_kind_refuses_a_run_without_posture_commands(tmp_path):
-    from squid.eval.policies import KINDS, PolicyRun
+    from squid.eval.policies import KINDS
+    from squid.runs.run import Run
 
-    run = PolicyRun("x", str(tmp_path), None, {"task": "squid_circle", "env_cfg": {"commands": {"ranges": {}}}}, "hp")
+    run = Run(str(tmp_path), None, {"task": "squid_circle", "env_cfg": {"commands": {"ranges": {}}}}, "x", "hp")
     with pytest.raises(ValueError, match="go2_posture"):
         KINDS["hp"](run)
 
 
 def test_hp_kind_builds_and_runs_on_a_tiny_tunnel_env(posture_run):
     from squid.envs.posture.posture_robot import command_scale
-    from squid.eval.policies import load_policy_run, parse_policy_arg
+    from squid.eval.kinds import parse_policy_arg
+    from squid.eval.policies import load_policy_run
     from squid.eval.protocol import Protocol, run_class
 
     assert parse_policy_arg(f"hp:{posture_run}")[1] == "hp"

@@ -8,13 +8,15 @@ import pytest
 import torch
 from tensordict import TensorDict
 
-from squid.eval.policies import PolicyRun, PPOKind, kind_of, load_policy_run, make_kind, parse_policy_arg
+from squid.eval.kinds import parse_policy_arg
+from squid.eval.policies import PPOKind, load_policy_run, make_kind
 from squid.eval.protocol import Protocol, eval_env_cfg, make_layout, trial_speeds
+from squid.runs.run import Run
 from squid.utils.config import class_to_dict
 
 
 def _run(tmp_path, name="a", env_changes=(), task="squid_circle", algorithm=None):
-    """Write a run folder (config.json only) whose env config has ``env_changes`` applied; return its PolicyRun."""
+    """Write a run folder (config.json only) whose env config has ``env_changes`` applied; return its Run."""
     from squid.envs import task_registry
     from squid.utils.config import apply_overrides
 
@@ -26,7 +28,7 @@ def _run(tmp_path, name="a", env_changes=(), task="squid_circle", algorithm=None
     d = tmp_path / name
     d.mkdir()
     (d / "config.json").write_text(json.dumps(config))
-    return PolicyRun(label=name, run_dir=str(d), checkpoint=None, config=config, kind=kind_of(config))
+    return Run(run_dir=str(d), checkpoint=None, config=config, label=name)
 
 
 def test_layout_puts_trial_t_on_column_t_mod_k():
@@ -92,7 +94,7 @@ def test_policy_argument_syntax(tmp_path):
 
 
 def _fake_ppo(tmp_path, obs_dim):
-    """Return a PolicyRun with a real actor checkpoint taking ``obs_dim`` values from the 'policy' group."""
+    """Return a Run with a real actor checkpoint taking ``obs_dim`` values from the 'policy' group."""
     from rsl_rl.models import MLPModel
 
     from squid.envs import task_registry

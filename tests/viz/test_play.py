@@ -94,35 +94,37 @@ def test_recording_renders_to_png(played, tmp_path):
 
 def test_export_matches_policy(tiny_run, played):
     """The script exported into <run>/exported/; both files reproduce the checkpoint's policy on new inputs."""
-    from squid.utils.play import EXPORT_ATOL, check_exported_policy
+    from squid.runs.export import EXPORT_ATOL, check_export
+    from squid.runs.policy import StatelessActor
 
     _, run_dir, env, runner = tiny_run
     paths = {"jit": str(run_dir / "exported" / "policy.pt"), "onnx": str(run_dir / "exported" / "policy.onnx")}
     assert all(os.path.isfile(p) for p in paths.values()) and "exported onnx" in played[1]
-    policy = runner.get_inference_policy(device="cpu")
+    policy = StatelessActor(runner.get_inference_policy(device="cpu"))
     obs = env.get_observations().clone()
     obs["policy"] = torch.randn_like(obs["policy"])  # away from the zero state, where a bug could hide
-    errors = check_exported_policy(policy, paths, obs)
+    errors = check_export(policy, paths, obs)
     assert errors["jit"] <= EXPORT_ATOL and errors["onnx"] <= EXPORT_ATOL
     jit = torch.jit.load(paths["jit"])
     assert not torch.allclose(jit(obs["policy"]), jit(torch.zeros_like(obs["policy"])))
 
 
 def test_missing_run_or_checkpoint_is_a_clear_error(tiny_run, tmp_path, monkeypatch):
-    from squid.utils.play import find_play_run, load_play_policy
+    from squid.runs.policy import load_actor
+    from squid.runs.run import find_run_of
 
-    root, run_dir, _, _ = tiny_run
+    root, run_dir, env, _ = tiny_run
     monkeypatch.setenv("SQUID_LOGS_DIR", str(root))
-    assert find_play_run("go2_flat").checkpoint.endswith(f"model_{ITERATION}.pt")  # latest run, latest checkpoint
+    assert find_run_of("go2_flat").checkpoint.endswith(f"model_{ITERATION}.pt")  # latest run, latest checkpoint
     with pytest.raises(FileNotFoundError, match=f"run 'nope' not found.*{RUN_NAME}"):
-        find_play_run("go2_flat", load_run="nope")
+        find_run_of("go2_flat", load_run="nope")
     with pytest.raises(FileNotFoundError, match=rf"model_7.pt not in .*iterations: \[{ITERATION}\]"):
-        find_play_run("go2_flat", checkpoint=7)
+        find_run_of("go2_flat", checkpoint=7)
     with pytest.raises(KeyError, match="unknown task 'no_such_task'.*go2_flat"):
-        find_play_run("no_such_task")
+        find_run_of("no_such_task")
     monkeypatch.setenv("SQUID_LOGS_DIR", str(tmp_path / "empty"))
     with pytest.raises(FileNotFoundError, match="no runs of experiment 'go2_flat'"):
-        find_play_run("go2_flat")
+        find_run_of("go2_flat")
     # a student run folder with a broken checkpoint: found, and play says plainly what is wrong
     student = tmp_path / "student"
     student.mkdir()
@@ -130,7 +132,7 @@ def test_missing_run_or_checkpoint_is_a_clear_error(tiny_run, tmp_path, monkeypa
     cfg["train_cfg"]["algorithm"]["class_name"] = "DAgger"
     (student / "config.json").write_text(json.dumps(cfg))
     (student / "model_0.pt").write_bytes(b"")
-    run = find_play_run("go2_flat", load_run=str(student))
+    run = find_run_of("go2_flat", load_run=str(student))
     assert run.algorithm == "DAgger"
-    with pytest.raises(ValueError, match="cannot read the student checkpoint"):
-        load_play_policy(None, run, None)
+    with pytest.raises(ValueError, match="cannot read a DAgger student checkpoint"):
+        load_actor(run, env)

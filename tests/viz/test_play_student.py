@@ -96,33 +96,33 @@ def test_student_recording_reads_back_sensors(played):
 
 def test_student_export_matches_student(student_run, played):
     """The script exported student.pt/.onnx via squid.distill.export; both step like the student on env inputs."""
-    from squid.utils.play import EXPORT_ATOL, StudentPlayPolicy, check_exported_student
-    from squid.eval.policies import StudentActor
+    from squid.runs.export import EXPORT_ATOL, check_export
+    from squid.runs.policy import StudentActor
 
     _, run_dir, env, student = student_run
     out = run_dir / "exported"
     assert {"student.pt", "student.onnx", "export.json"} <= set(os.listdir(out)) and "exported onnx" in played[1]
     obs = env.get_observations().clone()
     obs["student"] = torch.randn_like(obs["student"])
-    policy = StudentPlayPolicy(StudentActor(student.eval(), {"student_groups": ["student"], "depth_group": "depth"},
-                                            NUM_ENVS, "cpu"))
-    errors = check_exported_student(policy, {"jit": str(out / "student.pt"), "onnx": str(out / "student.onnx")}, obs)
+    policy = StudentActor(student.eval(), {"student_groups": ["student"], "depth_group": "depth"}, NUM_ENVS, "cpu")
+    errors = check_export(policy, {"jit": str(out / "student.pt"), "onnx": str(out / "student.onnx")}, obs)
     assert errors["jit"] <= EXPORT_ATOL and errors["onnx"] <= EXPORT_ATOL
 
 
 def test_student_policy_carries_and_resets_gru_state(student_run, monkeypatch):
-    """load_play_policy rebuilds the student from config.json; its GRU state carries over steps, zeroed on done."""
-    from squid.utils.play import StudentPlayPolicy, find_play_run, load_play_policy
+    """load_actor rebuilds the student from config.json; its GRU state carries over steps, zeroed on done."""
+    from squid.runs.policy import StudentActor, load_actor
+    from squid.runs.run import find_run_of
 
     root, run_dir, env, student = student_run
     monkeypatch.setenv("SQUID_LOGS_DIR", str(root))
     # the three ways to name a student run
-    assert find_play_run(None, str(run_dir)).run_dir == str(run_dir)
-    assert find_play_run("squid_mixed", RUN_NAME).run_dir == str(run_dir)  # looked up among the student runs
-    run = find_play_run(None, None, experiment="squid_student")
+    assert find_run_of(None, str(run_dir)).run_dir == str(run_dir)
+    assert find_run_of("squid_mixed", RUN_NAME).run_dir == str(run_dir)  # looked up among the student runs
+    run = find_run_of(None, None, experiment="squid_student")
     assert run.run_dir == str(run_dir) and run.task == "squid_mixed" and run.algorithm == "DAgger"
-    runner, policy = load_play_policy(env, run, None)
-    assert runner is None and isinstance(policy, StudentPlayPolicy)
+    policy = load_actor(run, env)
+    assert isinstance(policy, StudentActor)
     obs = env.get_observations()
     with torch.inference_mode():
         h0 = policy.hidden.clone()
