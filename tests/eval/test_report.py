@@ -1,7 +1,9 @@
 """Report from synthetic trials: per-cell table, intervals, figures and the ablation chart."""
 
 import csv
+import os
 
+import matplotlib.image as plt_image
 import numpy as np
 import pytest
 
@@ -17,6 +19,13 @@ def _trials(policy, successes, n=10, cls="circle", band="low"):
             "truncated": np.zeros(n, bool), "time": np.full(n, 9.0), "progress": np.where(ok, 5.4, 2.4),
             "start": np.full(n, 0.4), "course_length": np.full(n, 5.6), "num_blocks": np.full(n, 3),
             "collisions": np.full(n, 10.0), "energy": np.full(n, 100.0), "steps": np.full(n, 450)}
+
+
+def _png(path):
+    """Return the RGB pixels of a written figure; a blank image fails."""
+    image = plt_image.imread(path)[..., :3]
+    assert image.std() > 0.01, f"{path} is blank"
+    return image
 
 
 def _cat(parts):
@@ -43,10 +52,22 @@ def test_write_report_with_ablations(tmp_path):
     parts = [_trials(p, k, cls=c, band=b) for p, k in (("squid", 7), ("single_teacher", 3))
              for c in ("circle", "gap") for b in ("low", "high")]
     paths = write_report(str(tmp_path), _cat(parts), {"name": "t"}, ablations=["single_teacher"])
-    for key in ("trials", "results", "markdown", "fig_success", "fig_radar", "fig_ablations"):
-        assert (tmp_path / paths[key].split("/")[-1]).stat().st_size > 0, key
+    assert sorted(paths) == ["fig_ablations", "fig_radar", "fig_success", "markdown", "results", "trials"]
+    assert all(os.path.dirname(p) == str(tmp_path) for p in paths.values())
+    # figure layouts follow the cells (matplotlib's figsize x dpi 120): a panel per class, a radar per band,
+    # a bar for the reference policy and one per ablation
+    assert _png(paths["fig_success"]).shape[:2] == (384, 2 * 432)
+    assert _png(paths["fig_radar"]).shape[:2] == (432, 2 * 432)
+    assert _png(paths["fig_ablations"]).shape[:2] == (384, int((1.4 * 2 + 1.5) * 120))
+    with open(paths["trials"]) as f:
+        assert len(list(csv.DictReader(f))) == len(parts) * 10
     with open(paths["results"]) as f:
         rows = list(csv.DictReader(f))
     assert len(rows) == 8 and [r["band"] for r in rows[:2]] == ["low", "high"]
     md = (tmp_path / "results.md").read_text()
     assert "| squid | circle | low | 10 | 70 [40, 89]" in md and "| single_teacher | 40 | 30 [" in md
+
+
+def test_without_ablations_there_is_no_ablation_chart(tmp_path):
+    paths = write_report(str(tmp_path), _trials("squid", 7), {"name": "t"})
+    assert "fig_ablations" not in paths and not (tmp_path / "ablations.png").exists()

@@ -3,6 +3,7 @@
 import os
 import sys
 
+import matplotlib.image as plt_image
 import pytest
 from torch.utils.tensorboard import SummaryWriter
 
@@ -27,11 +28,14 @@ def test_resumed_folders_join_by_iteration_and_later_runs_win(tmp_path):
 
 
 def test_curves_of_several_runs_make_one_png(tmp_path):
-    for name in ("a", "b"):
-        _write(tmp_path / name / "run", range(3), lambda s: float(s))
+    for name, slope in (("a", 1.0), ("b", -1.0)):  # crossing lines: neither hides the other
+        _write(tmp_path / name / "run", range(3), lambda s, k=slope: k * s)
     out = plot_curves({"a": [str(tmp_path / "a" / "run")], "b": [str(tmp_path / "b" / "run")]},
-                      str(tmp_path / "fig.png"), ["Train/mean_reward"])
-    assert os.path.getsize(out) > 1000
+                      str(tmp_path / "fig.png"), ["Train/mean_reward", "Episode/not_logged"])
+    image = plt_image.imread(out)[..., :3]
+    assert image.shape[:2] == (330, 462), "one panel (4.2 x 3.0 in at 110 dpi): a tag no run logged gets none"
+    for colour in ((0x1F, 0x77, 0xB4), (0xFF, 0x7F, 0x0E)):  # matplotlib's first two line colours: both curves
+        assert (abs(image * 255 - colour).max(axis=-1) < 30).sum() > 20, f"no line drawn in colour {colour}"
     label, dirs = _parse_curve(f"a={tmp_path}/a/*")
     assert label == "a" and dirs == [str(tmp_path / "a" / "run")]
     with pytest.raises(Exception, match="LABEL=GLOB"):

@@ -10,12 +10,15 @@ from squid.utils.task_registry import TaskRegistry
 
 
 def test_go2_flat_is_registered_with_fresh_configs():
+    """Each get_cfgs call gives new instances: editing one (as the CLI does) leaves the next one at the defaults."""
     assert "go2_flat" in task_registry.names
     a_env, a_train = task_registry.get_cfgs("go2_flat")
     b_env, _ = task_registry.get_cfgs("go2_flat")
     assert isinstance(a_env, Go2FlatCfg) and isinstance(a_train, Go2FlatCfgPPO)
-    a_env.env.num_envs = 3
-    assert b_env.env.num_envs == 4096 and a_env is not b_env
+    default = b_env.env.num_envs
+    a_env.env.num_envs = default + 1
+    assert a_env is not b_env and a_env.env is not b_env.env
+    assert b_env.env.num_envs == default == task_registry.get_cfgs("go2_flat")[0].env.num_envs
 
 
 @pytest.mark.parametrize("name", ["go2_flatt", "Go2_Flat", ""])

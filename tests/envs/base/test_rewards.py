@@ -101,16 +101,20 @@ def test_every_reward_method_has_a_hand_check(go2_env):
     assert methods == set(EXPECTED)
 
 
-def test_reward_scales_are_the_nonzero_config_scales_times_the_policy_dt(go2_env):
-    # Go2 flat scales (base config with the Go2 overrides) times dt = 0.02 s; zero scales are dropped
-    expected = {
-        "tracking_lin_vel": 0.02, "tracking_ang_vel": 0.01, "lin_vel_z": -0.04, "ang_vel_xy": -0.001,
-        "torques": -4.0e-6, "dof_acc": -5.0e-9, "feet_air_time": 0.02, "collision": -0.02,
-        "action_rate": -2.0e-4, "dof_pos_limits": -0.2,
-    }
-    assert set(go2_env.reward_scales) == set(expected)
-    for name, scale in expected.items():
-        assert go2_env.reward_scales[name] == pytest.approx(scale, rel=1e-6), name
+def test_only_nonzero_scales_become_terms_weighted_per_second(go2_env, monkeypatch):
+    """A scale is a weight per second: the kept scale is it times the policy step; a zero scale drops the term."""
+    from squid.utils.config import class_to_dict
+
+    probe = copy.copy(go2_env)  # _prepare_rewards writes attributes: keep them off the shared env
+    chosen = {"tracking_lin_vel": 2.0, "collision": -3.0}
+    for name in class_to_dict(go2_env.cfg.rewards.scales):
+        monkeypatch.setattr(go2_env.cfg.rewards.scales, name, chosen.get(name, 0.0))
+    LeggedRobot._prepare_rewards(probe)
+    assert probe.reward_scales == pytest.approx({k: v * go2_env.step_dt for k, v in chosen.items()})
+    assert list(probe.episode_sums) == list(probe.reward_scales)  # one episode sum per kept term
+    probe.step_dt = 2 * go2_env.step_dt  # a longer policy step weighs each step's term twice as much
+    LeggedRobot._prepare_rewards(probe)
+    assert probe.reward_scales["collision"] == pytest.approx(2 * chosen["collision"] * go2_env.step_dt)
 
 
 SCALES = {"tracking_lin_vel": 0.02, "lin_vel_z": -0.04, "termination": -0.1}

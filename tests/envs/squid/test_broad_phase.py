@@ -10,8 +10,7 @@ import numpy as np
 import pytest
 import torch
 import warp as wp
-
-from tests.envs.squid.test_tunnel_robot import _cfg
+from tunnel_helpers import small_tunnel_cfg
 
 
 def _contact_set(contacts) -> list[tuple]:
@@ -26,7 +25,7 @@ def _contact_set(contacts) -> list[tuple]:
 def env():
     from squid.envs.squid.tunnel_robot import TunnelRobot
 
-    return TunnelRobot(_cfg("squid_circle", num_envs=2, num_blocks=1))
+    return TunnelRobot(small_tunnel_cfg("squid_circle", num_envs=2, num_blocks=1))
 
 
 def test_explicit_pairs_give_the_same_contacts_as_sap(env):
@@ -55,7 +54,7 @@ def test_explicit_rollout_matches_sap():
 
     trajectories = []
     for mode in ("sap", "explicit"):
-        cfg = _cfg("squid_circle", num_envs=2, num_blocks=1)
+        cfg = small_tunnel_cfg("squid_circle", num_envs=2, num_blocks=1)
         cfg.sim.broad_phase = mode
         env = TunnelRobot(cfg)
         torch.manual_seed(0)

@@ -10,8 +10,7 @@ import numpy as np
 import pytest
 import torch
 import warp as wp
-
-from tests.envs.squid.test_tunnel_robot import _cfg
+from tunnel_helpers import small_tunnel_cfg
 
 R_WINDOW = 0.65
 DEVICES = ["cpu"] + (["cuda:0"] if wp.is_cuda_available() else [])
@@ -22,7 +21,7 @@ def terrain():
     """A 2 x 1 circle grid of 2-block courses."""
     from squid.envs.squid.tunnel_terrain import TunnelTerrain
 
-    return TunnelTerrain(_cfg("squid_circle").tunnel, torch.device("cpu"))
+    return TunnelTerrain(small_tunnel_cfg("squid_circle").tunnel, torch.device("cpu"))
 
 
 def _quat_matrix(q: np.ndarray) -> np.ndarray:
@@ -102,7 +101,7 @@ def test_window_rollout_matches_the_shared_grid():
 
     trajectories = []
     for mode in ("window", "boxes"):
-        env = TunnelRobot(_cfg("squid_circle", num_envs=2, collision=mode, num_blocks=1))
+        env = TunnelRobot(small_tunnel_cfg("squid_circle", num_envs=2, collision=mode, num_blocks=1))
         torch.manual_seed(0)
         actions = 0.5 * torch.randn(30, env.num_envs, env.num_actions)
         poses = []
@@ -119,7 +118,7 @@ def test_window_boxes_leave_the_robots_friction_draw_in_charge():
     """Window boxes get tunnel.panel_friction (the draw's low end): MuJoCo uses the larger mu of a pair."""
     from squid.envs.squid.tunnel_robot import TunnelRobot
 
-    cfg = _cfg("squid_circle", num_envs=2, num_blocks=1)
+    cfg = small_tunnel_cfg("squid_circle", num_envs=2, num_blocks=1)
     cfg.domain_rand.randomize_friction = True
     env = TunnelRobot(cfg)
     s = env.scene

@@ -16,25 +16,27 @@ def test_levels_move_up_on_pass_down_on_short_progress():
 
 
 def test_passing_the_top_row_sends_envs_to_a_random_row():
-    """Envs that pass the hardest row land on some valid row, not beyond the grid."""
+    """Envs that pass the hardest row land on any row of the grid, about uniformly; the others still move by one."""
     torch.manual_seed(0)
-    levels = torch.full((200,), 3)
-    new = update_levels(levels, torch.ones(200, dtype=torch.bool), torch.ones(200), num_levels=4)
-    assert int(new.min()) >= 0 and int(new.max()) <= 3
-    assert len(torch.unique(new)) > 1
+    levels = torch.cat([torch.full((400,), 3), torch.tensor([1, 2])])
+    passed = torch.ones(402, dtype=torch.bool)
+    new = update_levels(levels, passed, torch.ones(402), num_levels=4)
+    counts = torch.bincount(new[:400], minlength=4)
+    assert counts.sum() == 400 and counts.min() > 60, f"rows after passing the top: {counts.tolist()}"
+    assert new[400:].tolist() == [2, 3]
 
 
-def test_energy_per_metre_is_eq2_of_a_torque_trace():
-    """E = (1/d) sum_t sum_j |tau_j,t| dt, with a trace worked out by hand."""
-    dt = 0.005
-    tau = torch.tensor([[1.0, -2.0, 0.5], [-1.0, 3.0, 0.0], [2.0, 2.0, -2.0], [0.0, -1.0, 1.0]])  # 4 substeps, 3 joints
-    energy = (tau.abs() * dt).sum()  # = (3.5 + 4 + 6 + 2) * 0.005 = 0.0775 J
-    assert abs(float(energy) - 0.0775) < 1e-7
-    f = episode_figures(torch.tensor([True]), torch.tensor([4.0]), torch.tensor([0.25]),
-                        torch.tensor([3.0]), energy.reshape(1))
-    assert abs(float(f["energy_per_m"][0]) - 0.0775 / 0.25) < 1e-6
-    assert abs(float(f["collisions_per_m"][0]) - 12.0) < 1e-6
-    assert float(f["success"][0]) == 1.0
+def test_episode_figures_are_per_metre_of_the_distance_covered():
+    """Energy and collisions are divided by the distance along the centreline (paper Eq. 2): twice the distance
+    for the same totals halves them; a robot that did not move gets finite figures, not inf."""
+    distance = torch.tensor([0.5, 1.0, 0.0])
+    f = episode_figures(torch.tensor([True, False, False]), torch.tensor([4.0, 9.0, 9.0]), distance,
+                        torch.full((3,), 3.0), torch.full((3,), 2.0))
+    for key in ("energy_per_m", "collisions_per_m"):
+        torch.testing.assert_close(f[key][0], 2 * f[key][1])
+        assert torch.isfinite(f[key][2]) and f[key][2] > f[key][0]
+    assert f["success"].tolist() == [1.0, 0.0, 0.0] and f["distance"] is distance
+    torch.testing.assert_close(f["energy_per_m"][:2] * distance[:2], torch.full((2,), 2.0))  # back to the total
 
 
 def test_a_held_contact_is_one_collision_and_a_new_touch_another():

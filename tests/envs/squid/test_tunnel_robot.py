@@ -8,37 +8,16 @@ import numpy as np
 import pytest
 import torch
 import warp as wp
+from tunnel_helpers import small_tunnel_cfg
 
 from squid.tunnels import TUNNEL_CLASSES
-
-NUM_ENVS = 2
-
-
-def _cfg(task: str, num_envs: int = NUM_ENVS, **tunnel):
-    """Return a task config for CPU tests: tiny grid, no noise, no randomisation, depth on."""
-    from squid.envs import task_registry
-
-    cfg, _ = task_registry.get_cfgs(task)
-    cfg.env.num_envs = num_envs
-    cfg.sim.device = "cpu"
-    cfg.tunnel.num_rows, cfg.tunnel.num_cols, cfg.tunnel.num_blocks = 2, 1, 2
-    cfg.tunnel.max_init_level = 0
-    for k, v in tunnel.items():
-        setattr(cfg.tunnel, k, v)
-    cfg.noise.add_noise = False
-    cfg.domain_rand.randomize_friction = cfg.domain_rand.randomize_base_mass = False
-    cfg.init_state.joint_pos_noise = cfg.init_state.root_vel_noise = 0.0
-    cfg.depth.enable = True
-    cfg.depth.augment = False
-    return cfg
-
 
 @pytest.fixture(scope="module")
 def env():
     """A 2-env squid_circle env on the CPU."""
     from squid.envs.squid.tunnel_robot import TunnelRobot
 
-    return TunnelRobot(_cfg("squid_circle"))
+    return TunnelRobot(small_tunnel_cfg("squid_circle"))
 
 
 def _base_poses(env) -> np.ndarray:
@@ -208,7 +187,7 @@ def test_class_labels_match_the_courses_in_a_mixed_grid():
     """In squid_mixed each env's tunnel_class equals the class of the course it was spawned in."""
     from squid.envs.squid.tunnel_robot import TunnelRobot
 
-    cfg = _cfg("squid_mixed", num_envs=4, num_cols=4)
+    cfg = small_tunnel_cfg("squid_mixed", num_envs=4, num_cols=4)
     cfg.depth.enable = False
     env = TunnelRobot(cfg)
     labels = env.get_observations()["tunnel_class"].squeeze(-1)
@@ -233,7 +212,7 @@ def test_spawn_rolls_to_a_floor_tilted_across_the_tunnel():
     """
     from squid.envs.squid.tunnel_robot import TunnelRobot
 
-    cfg = _cfg("squid_triangle", num_envs=1, scenario="real_triangle", num_rows=1, num_blocks=3)
+    cfg = small_tunnel_cfg("squid_triangle", num_envs=1, scenario="real_triangle", num_rows=1, num_blocks=3)
     cfg.depth.enable = False
     env = TunnelRobot(cfg)
     course = env.terrain.grid.courses[0][0]
