@@ -1,1 +1,2 @@
-"""Helpers shared by scripts and envs: config dicts, CLI arguments, the task registry, math."""
+"""Helpers only (nothing here imports the envs, the learners, runs or evaluation): config dicts and overrides,
+CLI flags, the task registry, math, atomic checkpoint writes, release checkpoints."""
