@@ -196,3 +196,7 @@ class LeggedRobotCfgPPO(BaseConfig):
         resumed_from = ""  # set by --resume: the checkpoint this run continued (recorded in its config.json)
         obs_groups = {"actor": ["policy"], "critic": ["critic"]}
         logger = "tensorboard"
+        # True: the last checkpoint of each train.py call also holds the envs' exact state, so that --resume from it
+        # continues bit for bit on the CPU (docs/TRAINING.md). 7-9 kB per env: ~30 MB at 4096 envs, more than a
+        # device call brings back per file (16 MiB), hence off by default; interval checkpoints never hold it
+        exact_resume = False

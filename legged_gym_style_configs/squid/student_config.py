@@ -95,6 +95,10 @@ class SquidStudentCfg(BaseConfig):
         checkpoint = -1  # -1 = latest model_<it>.pt
         resumed_from = ""  # set by --resume: the checkpoint this run continued (recorded in its config.json)
         logger = "tensorboard"
+        # True: the last checkpoint of each distill.py call also holds the envs' exact state and the GRU states
+        # (~33 kB per env with depth: ~135 MB at 4096 envs), so that --resume continues the envs; the aggregated
+        # buffer is never saved, so DAgger does not resume bit for bit (docs/TRAINING.md)
+        exact_resume = False
         tunnel_classes = ["triangle", "circle", "half_circle", "gap"]  # classes distilled; one teacher each
         single_teacher = ""  # ablation: a class name (e.g. "circle") whose expert supervises every class
         teachers = []  # teacher checkpoints (distill.py --teachers resolves them and records them here)

@@ -242,6 +242,20 @@ class DAgger:
         """Zero the GRU state of every env (for example after loading a checkpoint)."""
         self.hidden = self.student.initial_hidden(self.num_envs, self.device)
 
+    def rng_state(self) -> dict:
+        """Return the states of DAgger's own generators (beta coin flips, buffer sampling, depth augmentation)."""
+        state = {"generator": self.generator.get_state(), "sample_generator": self.sample_generator.get_state()}
+        if self.depth_augmentation is not None:
+            state["depth_augmentation"] = self.depth_augmentation.generator.get_state()
+        return state
+
+    def set_rng_state(self, state: dict) -> None:
+        """Restore ``rng_state``."""
+        self.generator.set_state(state["generator"])
+        self.sample_generator.set_state(state["sample_generator"])
+        if self.depth_augmentation is not None and "depth_augmentation" in state:
+            self.depth_augmentation.generator.set_state(state["depth_augmentation"])
+
     def save(self) -> dict:
         """Return the student's, the optimiser's and beta's state (the buffer is not saved: it refills in iterations)."""
         return {"student_state_dict": self.student.state_dict(), "optimizer_state_dict": self.optimizer.state_dict(),

@@ -50,6 +50,7 @@ class DAggerRunner(RunnerBase):
         self.alg.broadcast_parameters()
         self.current_learning_iteration = 0  # the next iteration to run
         self.save_interval = int(cfg.runner.save_interval)
+        self.exact_resume = bool(getattr(cfg.runner, "exact_resume", False))
         logger_cfg = {"num_steps_per_env": int(cfg.runner.num_steps_per_env), "algorithm": {},
                       "logger": cfg.runner.logger, "run_name": cfg.runner.run_name}
         self.logger = Logger(self.log_dir, logger_cfg, env.cfg, env.num_envs, self.world_size > 1, self.world_size,
@@ -139,18 +140,38 @@ class DAggerRunner(RunnerBase):
         """Return the student's, the optimiser's and beta's state."""
         return self.alg.save()
 
-    def checkpoint_infos(self) -> dict:
-        """Add the teacher list to the env state: a checkpoint says which experts labelled it."""
+    def checkpoint_infos(self, exact: bool = False) -> dict:
+        """Add the teacher list (a checkpoint says which experts labelled it) and, with the env's exact state,
+        the student's per-env GRU state."""
         teachers = [{"tunnel_class": s.tunnel_class, "checkpoint": s.checkpoint, "task": s.task}
                     for s in self.teacher_specs]
-        return {**super().checkpoint_infos(), "teachers": teachers}
+        infos = {**super().checkpoint_infos(exact), "teachers": teachers}
+        if exact:
+            infos["exact_alg_state"] = {"hidden": self.alg.hidden.detach().cpu()}
+        return infos
+
+    def alg_rng_state(self) -> dict:
+        """Return DAgger's generators (beta coin flips, buffer sampling, depth augmentation)."""
+        return self.alg.rng_state()
+
+    def set_alg_rng_state(self, state: dict) -> None:
+        """Restore ``alg_rng_state``."""
+        self.alg.set_rng_state(state)
 
     def load(self, path: str, load_optimizer: bool = True) -> dict:
-        """Restore a checkpoint written by ``save`` and continue after its iteration; return its infos."""
+        """Restore a checkpoint written by ``save`` and continue after its iteration; return its infos.
+
+        The aggregated buffer is not in checkpoints (~5 GB at the default capacity): it refills over the next
+        iterations, so a resume is not bit for bit even when the env's state is (docs/TRAINING.md).
+        """
         saved = self.read_checkpoint(path)
         self.alg.load(saved, load_optimizer=load_optimizer)
         self.alg.broadcast_parameters()
-        return self.resume_from(saved)
+        infos = self.resume_from(saved)
+        hidden = (infos.get("exact_alg_state") or {}).get("hidden")
+        if self.resumed_exactly and hidden is not None and hidden.shape == self.alg.hidden.shape:
+            self.alg.hidden = hidden.to(self.device)  # the envs continue their episodes: so does the GRU
+        return infos
 
     def export(self, path: str) -> dict:
         """Export the student (TorchScript + ONNX with explicit GRU state) to ``path`` and check it over 50 steps."""

@@ -88,7 +88,9 @@ def distill(args) -> str:
         runner = DAggerRunner(env, cfg, specs, log_dir=run_dir, device=str(env.device))
         if resume_path is not None:
             runner.load(resume_path)
-            print(f"[distill] resumed from {resume_path} at iteration {runner.current_learning_iteration}")
+            how = "envs, generators and GRU states as saved; the buffer refills" if runner.resumed_exactly else \
+                "envs start fresh"
+            print(f"[distill] resumed from {resume_path} at iteration {runner.current_learning_iteration} ({how})")
         print(f"[distill] rank {rank}: task {args.task}, {env.num_envs} envs on {env.device}, logging to {run_dir}")
         runner.learn(int(r.max_iterations), max_time=getattr(args, "max_time", None))
     finish_distributed()

@@ -5,6 +5,12 @@ and checkpoints that carry the env's state.
 iteration, saves ``model_<it>.pt`` every ``save_interval`` iterations, after the last one and after the first
 iteration that ends past the time budget, and stops there. ``current_learning_iteration`` is always the next
 iteration to run: a checkpoint ``model_<N>.pt`` holds iteration N done, and a resume from it starts at N + 1.
+
+Every checkpoint holds the generators' states (torch CPU and CUDA, numpy, python, the env's and the
+algorithm's own). The last checkpoint of a ``learn`` call (the last iteration, or the one that used up the time
+budget: what ``--resume`` picks up) also holds the env's exact state when ``exact_resume`` is on
+(``train.runner.exact_resume=True``), so that a resume continues bit for bit (docs/TRAINING.md, "What a resume
+restores"); the interval checkpoints leave it out to stay small.
 """
 
 from __future__ import annotations
@@ -15,7 +21,7 @@ import time
 
 import torch
 
-from squid.utils.checkpoint import atomic_torch_save
+from squid.utils.checkpoint import atomic_torch_save, rng_states, set_rng_states
 
 
 class NonFiniteLoss(RuntimeError):
@@ -89,6 +95,8 @@ class RunnerBase:
     """
 
     tag = "train"  # the prefix of the runner's console lines
+    exact_resume = False  # the last checkpoint of a learn call carries the env's exact state (from the config)
+    resumed_exactly = False  # set by resume_from: the env and generators continue where the checkpoint left
 
     def learn(self, num_learning_iterations: int, max_time: float | None = None, **start) -> None:
         """Run ``num_learning_iterations`` iterations from ``current_learning_iteration``; ``start`` goes to
@@ -104,8 +112,9 @@ class RunnerBase:
             self.learning_iteration(it, first, total)
             self.current_learning_iteration = it + 1
             late = deadline.passed()
-            if self.writes and (it % int(self.save_interval) == 0 or it == total - 1 or late):
-                self.save(self.checkpoint_path(it))
+            last = it == total - 1 or late
+            if self.writes and (it % int(self.save_interval) == 0 or last):
+                self.save(self.checkpoint_path(it), exact=last and self.exact_resume)
             if late:
                 saved = f": saved {self.checkpoint_path(it)}" if self.writes else ""
                 print(f"[{self.tag}] time budget of {deadline.seconds:.0f} s used up after iteration {it}{saved}")
@@ -154,15 +163,29 @@ class RunnerBase:
         """Return the algorithm's state for a checkpoint (models, optimizer, ...)."""
         raise NotImplementedError
 
-    def checkpoint_infos(self) -> dict:
-        """Return the ``infos`` entries a checkpoint adds to the algorithm's state: the env's resumable state."""
-        return {"env_state": self.env.get_state() if hasattr(self.env, "get_state") else None}
+    def checkpoint_infos(self, exact: bool = False) -> dict:
+        """Return the ``infos`` entries a checkpoint adds to the algorithm's state: the env's curriculum state,
+        the generators' states and, if ``exact``, the env's exact state."""
+        env = self.env
+        infos = {"env_state": env.get_state() if hasattr(env, "get_state") else None,
+                 "rng": {"global": rng_states(), "env": env.get_rng_state() if hasattr(env, "get_rng_state") else None,
+                         "alg": self.alg_rng_state()}}
+        if exact and hasattr(env, "get_exact_state"):
+            infos["exact_env_state"] = env.get_exact_state()
+        return infos
 
-    def save(self, path: str, infos: dict | None = None) -> None:
+    def alg_rng_state(self):
+        """Return the algorithm's own generators' states (None: it draws from torch's global generator)."""
+        return None
+
+    def set_alg_rng_state(self, state) -> None:
+        """Restore ``alg_rng_state``."""
+
+    def save(self, path: str, infos: dict | None = None, exact: bool = False) -> None:
         """Write the algorithm's state, the last completed iteration and ``infos`` + env state atomically."""
         saved = self.checkpoint_state()
         saved["iter"] = self.current_learning_iteration - 1
-        saved["infos"] = {**(infos or {}), **self.checkpoint_infos()}
+        saved["infos"] = {**(infos or {}), **self.checkpoint_infos(exact)}
         atomic_torch_save(saved, path)
         self.logger.save_model(path, saved["iter"])
 
@@ -171,10 +194,29 @@ class RunnerBase:
         return torch.load(path, weights_only=True, map_location=map_location or self.device)
 
     def resume_from(self, saved: dict) -> dict:
-        """Continue after the checkpoint's iteration and give the env its saved state; return the infos."""
+        """Continue after the checkpoint's iteration: the env's curriculum state, its exact state when the
+        checkpoint holds one that fits this env, then the generators; return the infos.
+
+        Under torch.distributed only rank 0's state is saved: the other ranks keep their own (seed + rank)
+        generators and envs, so that the ranks stay decorrelated.
+        """
         self.current_learning_iteration = int(saved["iter"]) + 1
-        infos = saved.get("infos") or {}
-        env_state = infos.get("env_state")
-        if env_state is not None and hasattr(self.env, "set_state"):
-            self.env.set_state(env_state)
+        infos, env = saved.get("infos") or {}, self.env
+        if infos.get("env_state") is not None and hasattr(env, "set_state"):
+            env.set_state(infos["env_state"])  # respawns every robot (and draws from the generators)
+        if distributed() and torch.distributed.get_rank() > 0:
+            return infos
+        exact = infos.get("exact_env_state")
+        self.resumed_exactly = exact is not None and hasattr(env, "fits_exact_state") and env.fits_exact_state(exact)
+        if self.resumed_exactly:
+            env.set_exact_state(exact)
+        elif exact is not None:
+            print(f"[{self.tag}] the checkpoint's env state is of another env config or env count: envs start fresh")
+        rng = infos.get("rng")
+        if rng:
+            set_rng_states(rng["global"])
+            if rng.get("env") is not None and hasattr(env, "set_rng_state"):
+                env.set_rng_state(rng["env"])
+            if rng.get("alg") is not None:
+                self.set_alg_rng_state(rng["alg"])
         return infos

@@ -16,6 +16,7 @@ def ppo_runner_dict(train_cfg) -> dict:
         "obs_groups": {k: list(v) for k, v in r.obs_groups.items()},
         "run_name": r.run_name,
         "logger": r.logger,
+        "exact_resume": bool(getattr(r, "exact_resume", False)),  # configs saved before 2026-12-17 have none
         "algorithm": {"class_name": "PPO", **class_to_dict(train_cfg.algorithm)},
         "actor": {"class_name": "MLPModel", "hidden_dims": list(p.actor_hidden_dims), "activation": p.activation,
                   "obs_normalization": bool(p.obs_normalization), "distribution_cfg": distribution},

@@ -29,6 +29,7 @@ class SquidOnPolicyRunner(RunnerBase, OnPolicyRunner):
     def __init__(self, env, train_cfg: dict, log_dir: str | None = None, device: str = "cpu") -> None:
         super().__init__(env, train_cfg, log_dir=log_dir, device=device)
         self.save_interval = int(self.cfg["save_interval"])
+        self.exact_resume = bool(self.cfg.get("exact_resume", False))
         self._obs = None
 
     def _configure_multi_gpu(self) -> None:

@@ -58,10 +58,13 @@ def train(args) -> str:
         runner = SquidOnPolicyRunner(env, ppo_runner_dict(train_cfg), log_dir=run_dir, device=str(env.device))
         if resume_path is not None:
             runner.load(resume_path)
-            print(f"[train] resumed from {resume_path} at iteration {runner.current_learning_iteration}")
+            how = "exactly: envs and generators as saved" if runner.resumed_exactly else "envs start fresh"
+            print(f"[train] resumed from {resume_path} at iteration {runner.current_learning_iteration} ({how})")
         if rank == 0:
             print(f"[train] task {args.task}: {env.num_envs} envs on {env.device}, logging to {run_dir}")
-        # a time budget (--max_time) ends learn early with that iteration's checkpoint: resume with --resume
-        runner.learn(int(r.max_iterations), init_at_random_ep_len=True, max_time=getattr(args, "max_time", None))
+        # a time budget (--max_time) ends learn early with that iteration's checkpoint: resume with --resume.
+        # Episode lengths are spread at random at the start (exploration), not when the envs continue exactly
+        runner.learn(int(r.max_iterations), init_at_random_ep_len=not runner.resumed_exactly,
+                     max_time=getattr(args, "max_time", None))
     finish_distributed()
     return os.path.abspath(run_dir) if run_dir else ""

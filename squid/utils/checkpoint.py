@@ -1,4 +1,5 @@
-"""Checkpoint files: written atomically, so that a crash or a full disk never leaves a half-written one."""
+"""Checkpoint files: written atomically (a crash or a full disk never leaves a half-written one), and the
+random-number generators' states they carry for an exact resume."""
 
 from __future__ import annotations
 
@@ -16,3 +17,52 @@ def atomic_torch_save(obj, path: str) -> None:
     finally:
         if os.path.exists(tmp):
             os.remove(tmp)
+
+
+# ------------------------------------------------------------------------------------------------ RNG states
+def rng_states() -> dict:
+    """Return the global generators' states: torch (CPU and every CUDA device), numpy's legacy global, python's.
+
+    Values are tensors, ints and tuples only, so ``torch.load(weights_only=True)`` reads them back.
+    """
+    import random
+
+    import numpy as np
+
+    legacy = np.random.get_state(legacy=False)
+    legacy["state"]["key"] = torch.from_numpy(legacy["state"]["key"].astype(np.int64))
+    states = {"torch": torch.get_rng_state(), "numpy": legacy, "python": random.getstate()}
+    if torch.cuda.is_available() and torch.cuda.is_initialized():
+        states["cuda"] = torch.cuda.get_rng_state_all()
+    return states
+
+
+def set_rng_states(states: dict) -> None:
+    """Restore what ``rng_states`` returned (CUDA only onto as many devices as were saved)."""
+    import random
+
+    import numpy as np
+
+    torch.set_rng_state(states["torch"])
+    legacy = {**states["numpy"], "state": {**states["numpy"]["state"]}}
+    legacy["state"]["key"] = legacy["state"]["key"].numpy().astype(np.uint32)
+    np.random.set_state(legacy)
+    random.setstate(tuple(tuple(x) if isinstance(x, list) else x for x in states["python"]))
+    cuda = states.get("cuda")
+    if cuda and torch.cuda.is_available() and torch.cuda.device_count() == len(cuda):
+        torch.cuda.set_rng_state_all(cuda)
+
+
+def generator_state(generator) -> dict:
+    """Return a numpy ``Generator``'s or a ``torch.Generator``'s state in a form ``weights_only`` loads."""
+    if isinstance(generator, torch.Generator):
+        return {"torch": generator.get_state()}
+    return {"numpy": generator.bit_generator.state}
+
+
+def set_generator_state(generator, state: dict) -> None:
+    """Restore what ``generator_state`` returned into ``generator``."""
+    if isinstance(generator, torch.Generator):
+        generator.set_state(state["torch"])
+    else:
+        generator.bit_generator.state = state["numpy"]

@@ -1,4 +1,5 @@
-"""Shrink checkpoints for committing: drop optimizer state, keep models, iteration and infos (env state).
+"""Shrink checkpoints for committing: drop optimizer state and the envs' exact state, keep models, iteration
+and infos (curriculum state, generator states).
 
     python -m squid.utils.release logs/squid_circle/<run>/model_245.pt [more.pt ...]
 
@@ -26,6 +27,8 @@ def release_checkpoint(path: str) -> tuple[int, int]:
     if not isinstance(saved, dict) or not any(k.endswith("state_dict") for k in saved):
         raise ValueError(f"{path} is not a training checkpoint (no *_state_dict entries)")
     kept = {k: v for k, v in saved.items() if "optimizer" not in k}
+    if isinstance(kept.get("infos"), dict):  # the envs' exact state serves a resume on the same machine, not a release
+        kept["infos"] = {k: v for k, v in kept["infos"].items() if not k.startswith("exact_")}
     atomic_torch_save(kept, path)
     return before, os.path.getsize(path)
 

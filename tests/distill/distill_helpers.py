@@ -57,8 +57,13 @@ class DummyTunnelEnv(VecEnv):
                                          [i % 4 for i in range(self.num_envs)]).view(-1, 1).long()
         self.state = torch.randn(self.num_envs, POLICY_DIM, generator=self.gen)
         self.episode_length_buf = torch.zeros(self.num_envs, dtype=torch.long)
+        self.obs_buf = self._observe()
 
     def get_observations(self) -> TensorDict:
+        """Return the current observations (as LeggedRobot's obs_buf: asking again draws nothing)."""
+        return self.obs_buf
+
+    def _observe(self) -> TensorDict:
         """Return the five groups; depth (normalised to [0, 1] like TunnelRobot's) follows the state."""
         s = self.state
         noise = 0.02 * torch.randn(self.num_envs, *DEPTH_SHAPE, generator=self.gen)
@@ -83,7 +88,27 @@ class DummyTunnelEnv(VecEnv):
                    for k, c in enumerate(TUNNEL_CLASSES)}
         self.state[dones] = torch.randn(int(dones.sum()), POLICY_DIM, generator=self.gen)
         self.episode_length_buf[dones] = 0
-        return self.get_observations(), rewards, dones.long(), {"time_outs": time_outs, "log": success}
+        self.obs_buf = self._observe()
+        return self.obs_buf, rewards, dones.long(), {"time_outs": time_outs, "log": success}
+
+
+    # an exact resume, as LeggedRobot offers it: the random dynamics' state and generator
+    def get_rng_state(self) -> dict:
+        return {"gen": self.gen.get_state()}
+
+    def set_rng_state(self, state: dict) -> None:
+        self.gen.set_state(state["gen"])
+
+    def get_exact_state(self) -> dict:
+        return {"num_envs": self.num_envs, "state": self.state.clone(), "length": self.episode_length_buf.clone(),
+                "obs": {k: v.clone() for k, v in self.obs_buf.items()}}
+
+    def fits_exact_state(self, state: dict) -> bool:
+        return state.get("num_envs") == self.num_envs
+
+    def set_exact_state(self, state: dict) -> None:
+        self.state, self.episode_length_buf = state["state"].clone(), state["length"].clone()
+        self.obs_buf = TensorDict({k: v.clone() for k, v in state["obs"].items()}, batch_size=[self.num_envs])
 
 
 def teacher_train_cfg(hidden=TEACHER_HIDDEN) -> LeggedRobotCfgPPO:

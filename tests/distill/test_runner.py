@@ -75,3 +75,41 @@ def test_max_time_stops_after_the_first_late_iteration_with_its_checkpoint(logs,
     assert sorted(f for f in os.listdir(run) if f.startswith("model_")) == ["model_0.pt"]
     runner.learn(2, max_time=1e-6)  # resumable: the next call goes on from iteration 1
     assert "model_1.pt" in os.listdir(run)
+
+
+@pytest.mark.parametrize("carry_buffer", [False, True])
+def test_a_resume_continues_envs_generators_and_gru_state_but_not_the_buffer(logs, tmp_path, carry_buffer):
+    """2 iterations + resume + 2 against 4 in one go: the first rollout after the resume is the uninterrupted
+    run's (env, generators, GRU state and beta come back); the aggregated buffer is not in checkpoints, so the
+    weights then differ (docs/TRAINING.md), and carrying the buffer over by hand makes them equal bit for bit."""
+    import copy
+
+    rollouts = {}
+
+    def recording(runner, name):
+        update = runner.alg.update
+
+        def record():
+            rollouts.setdefault(name, []).append({k: v.clone() for k, v in runner.alg.rollout.items()})
+            return update()
+
+        runner.alg.update = record
+        return runner
+
+    cfg = small_cfg()
+    cfg.runner.exact_resume = True
+    straight = recording(make_runner(logs, str(tmp_path / "straight"), cfg), "straight")
+    straight.learn(4)
+    first = make_runner(logs, str(tmp_path / "first"), cfg)
+    first.learn(2)
+    resumed = recording(make_runner(logs, str(tmp_path / "resumed"), cfg), "resumed")
+    resumed.load(str(tmp_path / "first" / "model_1.pt"))
+    assert resumed.resumed_exactly and resumed.current_learning_iteration == 2
+    if carry_buffer:
+        resumed.alg.buffer = copy.deepcopy(first.alg.buffer)
+    resumed.learn(2)
+    for key, value in rollouts["straight"][2].items():
+        assert torch.equal(value, rollouts["resumed"][0][key]), f"first rollout after the resume: {key}"
+    a, b = straight.alg.student.state_dict(), resumed.alg.student.state_dict()
+    diff = max(float((a[k] - b[k]).abs().max()) for k in a)
+    assert (diff == 0.0) == carry_buffer, f"max |weight difference| after 4 iterations: {diff}"

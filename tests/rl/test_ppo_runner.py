@@ -196,7 +196,8 @@ def test_train_py_with_an_unknown_task_names_the_registered_ones(tmp_path):
 
 
 def test_train_py_trains_saves_config_and_checkpoints_then_resumes(tmp_path):
-    flags = ("--task=go2_flat", "--num_envs", "4", "--device", "cpu", "--max_iterations", "2")
+    flags = ("--task=go2_flat", "--num_envs", "4", "--device", "cpu", "--max_iterations", "2",
+             "train.runner.exact_resume=True")
     first = _train_py(tmp_path, *flags)
     assert first.returncode == 0, first.stdout[-3000:] + first.stderr[-3000:]
     runs = sorted((tmp_path / "go2_flat").iterdir())
@@ -217,6 +218,7 @@ def test_train_py_trains_saves_config_and_checkpoints_then_resumes(tmp_path):
     assert len(runs) == 2 and runs[0] == run1, "a resumed run writes into a new run folder"
     run2 = runs[1]
     assert str(run1 / "model_1.pt") in second.stdout  # resumed from the latest checkpoint of the latest run
+    assert "(exactly: envs and generators as saved)" in second.stdout  # the same flags: the same env config
     its = sorted(int(p.stem.split("_")[1]) for p in run2.glob("model_*.pt"))
     assert its and max(its) > 1, f"checkpoints of the resumed run: {its}"
     resumed = torch.load(run2 / f"model_{max(its)}.pt", weights_only=False)

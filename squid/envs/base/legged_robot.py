@@ -15,9 +15,11 @@ from tensordict import TensorDict
 
 from rsl_rl.env import VecEnv
 
+from squid.envs.base.exact_state import config_fingerprint, load_tensors, tensors_of
 from squid.envs.base.newton_scene import NewtonScene
 from squid.envs.base.observations import ObsGroup, ObsTerm
 from squid.envs.base.rewards import LeggedRewards
+from squid.utils.checkpoint import generator_state, set_generator_state
 from squid.utils.math import quat_rotate_inverse, wrap_to_pi, yaw_from_quat
 
 # MuJoCo-Warp NEFC | NJMAX_NNZ | BROADPHASE | NARROWPHASE | NVMAX, and Newton's CONTACT_PIPELINE | SOLVER_NCONMAX
@@ -328,3 +330,38 @@ class LeggedRobot(LeggedRewards, VecEnv):
         weight = finished.float()
         means = (weight @ last) / torch.clamp(weight.sum(), min=1.0)
         return {name: means[k] for k, name in enumerate(self.last_episode)}
+
+    # ------------------------------------------------------------------------------------------ resume
+    EXACT_STATE_PARTS: tuple[str, ...] = ()  # attributes of subclasses that hold per-env tensors too
+    EXACT_STATE_SCALARS: tuple[str, ...] = ("common_step_counter",)  # it times pushes and overflow checks
+
+    def get_rng_state(self) -> dict:
+        """Return the env's own generators' states (numpy's, for the start-up randomisation); the rest of the
+        env's randomness is torch's global generator, which the runner saves."""
+        return {"numpy": generator_state(self._rng)}
+
+    def set_rng_state(self, state: dict) -> None:
+        """Restore ``get_rng_state``."""
+        set_generator_state(self._rng, state["numpy"])
+
+    def get_exact_state(self) -> dict:
+        """Return what a resumed env needs for its next step to equal the uninterrupted run's: every tensor
+        the env (and ``EXACT_STATE_PARTS``) holds, ``EXACT_STATE_SCALARS`` and the physics state."""
+        parts = {p: tensors_of(getattr(self, p)) for p in self.EXACT_STATE_PARTS if getattr(self, p) is not None}
+        return {"config": config_fingerprint(self.cfg), "num_envs": self.num_envs, "tensors": tensors_of(self),
+                "parts": parts, "scalars": {k: getattr(self, k) for k in self.EXACT_STATE_SCALARS},
+                "physics": self.scene.physics_state()}
+
+    def fits_exact_state(self, state: dict) -> bool:
+        """Return whether ``state`` was saved by an env of this config and env count."""
+        return state.get("config") == config_fingerprint(self.cfg) and state.get("num_envs") == self.num_envs
+
+    def set_exact_state(self, state: dict) -> None:
+        """Restore ``get_exact_state`` (check ``fits_exact_state`` first)."""
+        with torch.inference_mode():  # rollout buffers are inference tensors
+            load_tensors(self, state["tensors"], type(self).__name__)
+            for part, saved in state["parts"].items():
+                load_tensors(getattr(self, part), saved, f"{type(self).__name__}.{part}")
+            self.scene.set_physics_state(state["physics"])
+        for k, v in state["scalars"].items():
+            setattr(self, k, v)

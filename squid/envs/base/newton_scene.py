@@ -11,6 +11,7 @@ import fnmatch
 from typing import Callable
 
 import numpy as np
+import torch
 import warp as wp
 
 import newton
@@ -297,6 +298,32 @@ class NewtonScene:
                 with wp.ScopedCapture() as capture:
                     self._physics_steps()
                 self.graph = capture.graph
+
+    # ----------------------------------------------------------------------------------------- exact resume
+    # MuJoCo's state across steps beyond the joint state: the solver's warm start and the applied-force inputs
+    # (what SolverMuJoCo.reset clears per world), plus its own copy of the joint state and time
+    SOLVER_STATE = ("qpos", "qvel", "qacc", "qacc_warmstart", "qfrc_applied", "xfrc_applied", "ctrl", "act", "time")
+
+    def _physics_arrays(self) -> dict[str, wp.array]:
+        """Return every Warp array the next step reads that earlier steps wrote: both Newton states, the
+        control, and MuJoCo-Warp's carried data (contacts and sensor outputs are recomputed each substep)."""
+        arrays = {}
+        for prefix, obj in (("state_0", self.state_0), ("state_1", self.state_1), ("control", self.control)):
+            arrays.update({f"{prefix}.{k}": v for k, v in vars(obj).items() if isinstance(v, wp.array)})
+        data = self.solver.mjw_data
+        arrays.update({f"mjw.{k}": getattr(data, k) for k in self.SOLVER_STATE
+                       if isinstance(getattr(data, k, None), wp.array)})
+        return arrays
+
+    def physics_state(self) -> dict[str, torch.Tensor]:
+        """Return CPU copies of the physics state (``_physics_arrays``), for an exact resume."""
+        return {k: wp.to_torch(a).detach().clone().cpu() for k, a in self._physics_arrays().items() if a.size}
+
+    def set_physics_state(self, saved: dict[str, torch.Tensor]) -> None:
+        """Write a ``physics_state`` back in place (the captured step graph keeps pointing at the same arrays)."""
+        for k, a in self._physics_arrays().items():
+            if a.size and k in saved:
+                wp.to_torch(a).copy_(saved[k])
 
     def reset_worlds(self, mask: wp.array) -> None:
         """Refresh body poses of the masked worlds from their (already written) joint state; clear warm starts."""

@@ -21,6 +21,7 @@ from squid.envs.squid.collision_window import CollisionWindow
 from squid.envs.squid.curriculum import update_levels
 from squid.envs.squid.tunnel_metrics import TunnelMetrics, collision_onsets
 from squid.envs.squid.tunnel_terrain import TunnelTerrain
+from squid.utils.checkpoint import generator_state, set_generator_state
 from squid.utils.math import quat_from_yaw, quat_mul, wrap_to_pi, yaw_from_quat
 
 
@@ -296,6 +297,22 @@ class TunnelRobot(LeggedRobot):
         self.curriculum_active = active
         self._refresh_state()
         self.obs_buf = self.compute_observations()
+
+    # the per-env episode figures and each world's course cell in the collision window are env state too
+    EXACT_STATE_PARTS = ("metrics", "collision_window")
+
+    def get_rng_state(self) -> dict:
+        """Add the depth augmentation's generator to the base env's."""
+        state = super().get_rng_state()
+        if getattr(self, "depth_augmentation", None) is not None:
+            state["depth_augmentation"] = generator_state(self.depth_augmentation.generator)
+        return state
+
+    def set_rng_state(self, state: dict) -> None:
+        """Restore ``get_rng_state``."""
+        super().set_rng_state(state)
+        if getattr(self, "depth_augmentation", None) is not None and "depth_augmentation" in state:
+            set_generator_state(self.depth_augmentation.generator, state["depth_augmentation"])
 
     def get_state(self) -> dict:
         """Return the curriculum state saved in checkpoints (rows and columns of every env)."""
