@@ -1,11 +1,17 @@
 """Count the torch operations one env step launches (each is a GPU kernel launch); print the busiest ops.
 
     python benchmarks/count_step_ops.py --task go2_flat --num_envs 8
+    python benchmarks/count_step_ops.py --task squid_circle --by_line   # top-level ops per file and source line
+
+The profiler count includes the ops that composite ops call inside themselves; ``--by_line`` counts the ops as
+the dispatcher sees them (what a fused rewrite would remove) and names the squid source line that issued each.
 """
 
 import argparse
+import collections
 import os
 import sys
+import traceback
 
 import torch
 
@@ -25,6 +31,7 @@ def main() -> None:
     p.add_argument("--task", default="go2_flat")
     p.add_argument("--num_envs", type=int, default=8)
     p.add_argument("--steps", type=int, default=10)
+    p.add_argument("--by_line", action="store_true", help="count top-level ops per squid file and source line")
     a = p.parse_args()
     from squid.envs import task_registry
     from squid.rl.training import make_env
@@ -38,6 +45,8 @@ def main() -> None:
     with torch.inference_mode():
         for _ in range(5):
             env.step(actions)
+        if a.by_line:
+            return print_by_line(env, actions, a.steps, a.task)
         with torch.profiler.profile() as prof:
             for _ in range(a.steps):
                 env.step(actions)
@@ -45,6 +54,35 @@ def main() -> None:
     print(f"{a.task}: {sum(e.count for e in events) / a.steps:.0f} compute aten ops per step (nested calls included)")
     for e in sorted(events, key=lambda e: -e.count)[:15]:
         print(f"  {e.key:<28} {e.count / a.steps:6.1f}")
+
+
+def print_by_line(env, actions, steps: int, task: str) -> None:
+    """Step under a dispatch mode that charges every compute op to the innermost squid frame that issued it."""
+    from torch.utils._python_dispatch import TorchDispatchMode
+
+    views = {k.removeprefix("aten::") for k in VIEW_OPS}
+    lines: collections.Counter = collections.Counter()
+
+    class Charge(TorchDispatchMode):
+        def __torch_dispatch__(self, func, types, args=(), kwargs=None):
+            if func.__name__.split(".")[0] not in views:
+                frames = [f for f in traceback.extract_stack() if "/squid/" in f.filename]
+                where = f"{frames[-1].filename.split('/squid/')[-1]}:{frames[-1].lineno}" if frames else "?"
+                lines[where] += 1
+            return func(*args, **(kwargs or {}))
+
+    with Charge():
+        for _ in range(steps):
+            env.step(actions)
+    files: collections.Counter = collections.Counter()
+    for where, n in lines.items():
+        files[where.split(":")[0]] += n
+    print(f"{task}: {sum(lines.values()) / steps:.0f} top-level compute ops per step")
+    for name, n in files.most_common(12):
+        print(f"  {name:<40} {n / steps:6.1f}")
+    print("busiest lines:")
+    for where, n in lines.most_common(15):
+        print(f"  {where:<40} {n / steps:6.1f}")
 
 
 if __name__ == "__main__":
