@@ -1,10 +1,13 @@
 """Sim-to-sim check: run a committed run's exported policy in plain MuJoCo (CPU) on the protocol's courses.
 
     python squid/scripts/sim2sim.py --load_run logs/squid_circle/<run> --tunnel circle --band low --trials 10 \
-        [--seed 0] [--save run.rrd] [--protocol_trials 50 --protocol_bands low medium high] [--max_steps N]
+        [--seed 0] [--save run.rrd] [--protocol_trials 50 --protocol_bands low medium high] [--max_steps N] \
+        [--only 2 4] [--friction 0.8] [--noise_seed 1] [--no_reset_noise]
 
 Prints per-trial lines and a table of success, the 80 % rule, completion time, collisions and energy per metre
-(squid.eval.metrics); ``--json`` writes the summary and the per-trial records. docs/SIM2SIM.md.
+(squid.eval.metrics); ``--json`` writes the summary and the per-trial records. ``--only`` reruns some trials of
+the layout, and ``--friction`` / ``--noise_seed`` / ``--no_reset_noise`` change one factor of them (the
+per-trial investigations of docs/SIM2SIM.md).
 """
 
 from __future__ import annotations
@@ -68,6 +71,11 @@ def main(argv=None) -> dict:
     ap.add_argument("--save", default=None, help="write a rerun recording (.rrd)")
     ap.add_argument("--json", default=None, help="write the summary and per-trial records as JSON")
     ap.add_argument("--label", default=None)
+    ap.add_argument("--only", type=int, nargs="+", default=None, help="run only these trials of the layout (< --trials)")
+    ap.add_argument("--friction", type=float, default=None, help="replace every trial's friction draw (also observed)")
+    ap.add_argument("--noise_seed", type=int, default=None,
+                    help="reset-noise generator key [noise_seed, trial, 17] instead of [seed, trial, 17]")
+    ap.add_argument("--no_reset_noise", action="store_true", help="no joint-angle or base-velocity reset noise")
     args = ap.parse_args(argv)
 
     policy, config = load_exported(args.load_run, args.export_dir, args.checkpoint)
@@ -75,6 +83,17 @@ def main(argv=None) -> dict:
     label = args.label or "/".join(os.path.normpath(args.load_run).split(os.sep)[-2:])
     print(f"[sim2sim] {label}: {policy.kind} policy {policy.path}, {args.tunnel} {args.band}, {args.trials} trials")
     specs = trial_specs(env_cfg, args.tunnel, args.band, args.trials, args.seed, args.protocol_trials, args.protocol_bands)
+    if args.only is not None:
+        if any(not 0 <= t < len(specs) for t in args.only):
+            ap.error(f"--only takes trials 0..{len(specs) - 1}")
+        specs = [specs[t] for t in args.only]
+    for sp in specs:  # one factor changed, the rest of the trial as laid out
+        if args.friction is not None:
+            sp.friction = float(args.friction)
+        if args.noise_seed is not None:
+            sp.seed = int(args.noise_seed)  # the spec's seed only keys the reset-noise generator
+    if args.no_reset_noise:
+        env_cfg["init_state"]["joint_pos_noise"], env_cfg["init_state"]["root_vel_noise"] = 0.0, 0.0
     rec = rerun_recorder(args.save) if args.save else None
     trials = run_trials(policy, env_cfg, specs, args.max_steps, rec)
     row = summary(trials)

@@ -131,3 +131,19 @@ def test_short_trial_finite_metrics(run):
     for k in ("collisions_per_m", "energy_per_m", "covered_fraction"):
         assert np.isfinite(row[k]), (k, row[k])
     assert trials["energy"][0] > 0 and trials["progress"][0] >= trials["start"][0]
+
+
+def test_cli_reruns_some_trials_with_one_factor_changed():
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("sim2sim_cli", os.path.join(SQUID_ROOT_DIR, "squid", "scripts", "sim2sim.py"))
+    cli = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(cli)
+    base = ["--load_run", CIRCLE_RUN, "--tunnel", "circle", "--trials", "4", "--max_steps", "3"]
+    ref = cli.main(base + ["--only", "3"])["trials"]
+    out = cli.main(base + ["--only", "3", "--friction", "0.8", "--noise_seed", "5"])["trials"]
+    assert list(ref["trial"]) == list(out["trial"]) == [3] and list(out["col"]) == [3]
+    assert out["friction"][0] == 0.8 and ref["friction"][0] != 0.8
+    assert out["speed"][0] == ref["speed"][0] and out["added_mass"][0] == ref["added_mass"][0]
+    with pytest.raises(SystemExit):
+        cli.main(base + ["--only", "4"])
