@@ -54,7 +54,7 @@ def _mj_id(m, kind, name):
 
 
 def _newton_bodies(ns):
-    return [lbl.split("/")[-1] for lbl in ns._robot_builder.body_label]
+    return list(ns.body_names)  # template order: the model's body indices in world 0
 
 
 def test_same_bodies_masses_inertias(engines):
