@@ -1,6 +1,7 @@
 """train.py --distributed under torchrun with 2 CPU processes (gloo): one run folder, identical weights on ranks."""
 
 import os
+import socket
 import subprocess
 import sys
 
@@ -15,7 +16,11 @@ def test_two_rank_ppo_writes_one_run_and_keeps_ranks_in_sync(tmp_path, smoke):
     """
     dump = tmp_path / "dump"
     dump.mkdir()
-    cmd = [sys.executable, "-m", "torch.distributed.run", "--nproc_per_node=2", "--master_port=29533",
+    # a free port, not a fixed one: two suites on one machine collided on 29533 ("address already in use")
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+    cmd = [sys.executable, "-m", "torch.distributed.run", "--nproc_per_node=2", f"--master_port={port}",
            "tests/scripts/distributed_train_probe.py", str(dump), "--task=go2_flat", "--distributed", "--device", "cpu",
            "--num_envs", "4", "--max_iterations", "2"]
     out = subprocess.run(cmd, cwd=smoke.root, env={**os.environ, "SQUID_LOGS_DIR": str(tmp_path / "logs")},
