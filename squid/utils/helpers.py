@@ -31,7 +31,10 @@ def get_args(description: str, extra: list[tuple] | None = None, argv: list[str]
     for args, kwargs in extra or []:
         p.add_argument(*args, **kwargs)
     p.add_argument("overrides", nargs="*", help="config overrides: env.<path>=value or train.<path>=value")
-    return p.parse_args(argv)
+    # intermixed: overrides may stand before and after flags (plain parse_args took only the first run of them
+    # and refused the rest as "unrecognized arguments", e.g. tools/device/distill_eval.sh's DISTILL_FLAGS after
+    # --resume --load_run)
+    return p.parse_intermixed_args(argv)
 
 
 def distributed_rank() -> tuple[int, int, int]:

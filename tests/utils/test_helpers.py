@@ -35,6 +35,22 @@ def test_flags_and_overrides_land_in_the_configs():
         Go2FlatCfg.control.stiffness["joint"] = 20.0  # dict overrides write through to the class (see test_config)
 
 
+def test_overrides_before_and_after_flags_all_apply():
+    """The shape of tools/device/distill_eval.sh's command: overrides, then --resume --load_run, then more."""
+    extra = [(("--teachers",), {"nargs": "+", "default": None})]
+    args = get_args("t", extra=extra, argv=[
+        "--teachers", "logs/a", "logs/b", "--num_envs", "8", "--max_time", "90", "train.runner.save_interval=25",
+        "--resume", "--load_run", "runA", "train.algorithm.learning_rate=3e-4", "env.sim.dt=0.0025",
+    ])
+    assert args.teachers == ["logs/a", "logs/b"] and args.resume and args.load_run == "runA"
+    assert args.overrides == ["train.runner.save_interval=25", "train.algorithm.learning_rate=3e-4",
+                              "env.sim.dt=0.0025"]
+    env_cfg, train_cfg = Go2FlatCfg(), Go2FlatCfgPPO()
+    apply_args(env_cfg, train_cfg, args)
+    assert train_cfg.runner.save_interval == 25 and train_cfg.algorithm.learning_rate == 3e-4
+    assert env_cfg.sim.dt == 0.0025
+
+
 def test_without_flags_the_task_defaults_stay():
     args = get_args("t", argv=[])
     env_cfg, train_cfg = Go2FlatCfg(), Go2FlatCfgPPO()
