@@ -145,19 +145,16 @@ class MultiExpertRunner:
                 it = start[c] + k
                 loss = r.update(it)
                 r.current_learning_iteration = it + 1  # the next iteration: model_<it>.pt holds it done
-                r.logger.log(it=it, start_it=start[c], total_it=start[c] + int(num_learning_iterations),
-                             collect_time=collect, learn_time=time.time() - t1, loss_dict=loss,
-                             learning_rate=r.alg.learning_rate, action_std=r.alg.get_policy().output_std, rnd_weight=None)
+                r.log_iteration(it, start[c], start[c] + int(num_learning_iterations), collect, time.time() - t1, loss)
                 last = k == int(num_learning_iterations) - 1
-                if r.logger.writer is not None and (it % int(r.cfg["save_interval"]) == 0 or last or late):
-                    r.save(os.path.join(r.logger.log_dir, f"model_{it}.pt"))
+                if r.writes and (it % int(r.save_interval) == 0 or last or late):
+                    r.save(r.checkpoint_path(it))
             if late:
                 print(f"[train] time budget of {deadline.seconds:.0f} s used up after iteration "
                       f"{start[self.classes[0]] + k}")
                 break
         for r in learners.values():
-            if r.logger.writer is not None:
-                r.logger.stop_logging_writer()
+            r.finish_learning()
 
 
 def class_configs(shared_env_cfg, tunnel_class: str):

@@ -75,8 +75,15 @@ class SquidOnPolicyRunner(RunnerBase, OnPolicyRunner):
             self.alg.compute_returns(obs)
         self._obs = obs
         loss_dict = self.update(it)
-        self.logger.log(it=it, start_it=first, total_it=total, collect_time=collect_time,
-                        learn_time=time.time() - start, loss_dict=loss_dict, learning_rate=self.alg.learning_rate,
+        self.log_iteration(it, first, total, collect_time, time.time() - start, loss_dict)
+
+    def log_iteration(self, it: int, first: int, total: int, collect_time: float, learn_time: float,
+                      loss_dict: dict) -> None:
+        """Write iteration ``it``'s losses, timings, learning rate and action std (rsl-rl's logger).
+        ``MultiExpertRunner`` calls this for each learner after the shared rollout."""
+        rnd = self.cfg["algorithm"].get("rnd_cfg")
+        self.logger.log(it=it, start_it=first, total_it=total, collect_time=collect_time, learn_time=learn_time,
+                        loss_dict=loss_dict, learning_rate=self.alg.learning_rate,
                         action_std=self.alg.get_policy().output_std, rnd_weight=self.alg.rnd.weight if rnd else None)
 
     def finish_learning(self) -> None:
