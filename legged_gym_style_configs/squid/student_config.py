@@ -103,3 +103,7 @@ class SquidStudentCfg(BaseConfig):
         single_teacher = ""  # ablation: a class name (e.g. "circle") whose expert supervises every class
         teachers = []  # teacher checkpoints (distill.py --teachers resolves them and records them here)
         export_on_finish = True  # TorchScript + ONNX of the student in <run>/exported
+        # share of the envs that always execute the student, and as many that always execute the teacher (beta
+        # ignored there): their success per class over the last 10 iterations is logged as
+        # DAgger/<class>/{student,teacher}_success, the student against its teacher on the same courses
+        monitor_fraction = 0.0625

@@ -23,6 +23,26 @@ def _world_size() -> int:
     """Return the number of torch.distributed ranks (1 when not distributed)."""
     return torch.distributed.get_world_size() if torch.distributed.is_initialized() else 1
 
+MONITOR_STUDENT, MONITOR_TEACHER = 0, 1  # monitor_group values; -1: an ordinary env (beta coin per step)
+
+
+def monitor_groups(num_envs: int, fraction: float, seed: int, device) -> torch.Tensor:
+    """Return each env's monitor group (N,): ``fraction`` of the envs run only the student, as many only the
+    teacher, the rest follow beta. Drawn once from its own generator (seed + 3), so the beta coins, the buffer
+    sampling and the augmentation draw exactly what they drew without monitors.
+
+    Why: with beta mixing per step no episode shows what the student or the teacher achieves alone; the two
+    fixed groups give both success rates over the iterations, on the same courses (runner ``DAgger/<class>/...``).
+    """
+    if not 0.0 <= fraction <= 1.0 / 3.0:
+        raise ValueError(f"runner.monitor_fraction must lie in [0, 1/3] (a share each for student and teacher), "
+                         f"got {fraction}")
+    k = int(round(fraction * num_envs))
+    group = torch.full((num_envs,), -1, dtype=torch.long)
+    perm = torch.randperm(num_envs, generator=torch.Generator().manual_seed(int(seed) + 3))
+    group[perm[:k]], group[perm[k:2 * k]] = MONITOR_STUDENT, MONITOR_TEACHER
+    return group.to(device)
+
 
 class DAgger:
     """Collect student rollouts labelled by the class teachers, aggregate them class-balanced, and fit the student.
@@ -31,6 +51,7 @@ class DAgger:
     rollout's chunks to the aggregated buffer and takes truncated-BPTT gradient steps on balanced mini-batches,
     ``save``/``load`` hold the learnable state. With probability beta (per env and step) the teacher's action is
     executed instead of the student's; the student still runs every step so its GRU state follows the trajectory.
+    The envs of ``monitor_group`` (``runner.monitor_fraction``) run the student alone or the teacher alone instead.
     Under torch.distributed each rank keeps its own buffer and the gradients are averaged in ``_gradient_step``.
 
     Args:
@@ -81,6 +102,7 @@ class DAgger:
         self.rollout_hidden = torch.zeros(T // self.chunk_length, *hid[:1], N, hid[1], device=self.device)
         self.hidden = student.initial_hidden(N, self.device)
         self.step = 0
+        self.monitor_group = monitor_groups(N, float(getattr(cfg.runner, "monitor_fraction", 0.0)), seed, self.device)
 
     # ------------------------------------------------------------------------------------------ rollout
     def set_iteration(self, iteration: int) -> None:
@@ -105,6 +127,8 @@ class DAgger:
         student_action, self.hidden_next = self.student(proprio, depth, self.hidden)
         label = self.teacher(obs, tunnel_class)
         teacher_acts = torch.rand(self.num_envs, device=self.device, generator=self.generator) < self.beta
+        # monitor envs ignore the coin: group 0 always executes the student, group 1 always the teacher
+        teacher_acts = torch.where(self.monitor_group >= 0, self.monitor_group == MONITOR_TEACHER, teacher_acts)
         r = self.rollout
         r["proprio"][t], r["depth"][t], r["label"][t] = proprio, depth, label
         r["tunnel_class"][t], r["student_action"][t] = tunnel_class, student_action

@@ -19,6 +19,10 @@ from squid.rl.base import RunnerBase, init_distributed
 from squid.tunnels import TUNNEL_CLASSES
 
 
+MONITOR_WINDOW = 10  # [iterations] the monitor envs' success rates are logged over this many iterations
+MONITOR_NAMES = ("student", "teacher")  # squid.distill.dagger.MONITOR_STUDENT, MONITOR_TEACHER
+
+
 class DAggerRunner(RunnerBase):
     """Distill the tunnel-class teachers into the depth student with DAgger on a VecEnv.
 
@@ -58,6 +62,9 @@ class DAggerRunner(RunnerBase):
         self.logger.git_status_repos.append(squid.__file__)
         self._episode_length = torch.zeros(env.num_envs, device=self.device)
         self._class_episodes = torch.zeros(2, len(TUNNEL_CLASSES), device=self.device)  # length sums, counts
+        # monitor envs (student alone, teacher alone): episodes, successes and band sums per class over the last
+        # MONITOR_WINDOW iterations (a few episodes end per iteration and group)
+        self._monitor = torch.zeros(MONITOR_WINDOW, 2, len(TUNNEL_CLASSES), 3, device=self.device)
 
     def _check_obs(self, obs) -> tuple[int, tuple[int, int, int]]:
         """Return (proprio dim, depth (C, H, W)) after checking the env gives the student's groups."""
@@ -98,6 +105,7 @@ class DAggerRunner(RunnerBase):
                 self.alg.process_env_step(obs, rewards, dones, extras)
                 self.logger.process_env_step(rewards, dones, extras)
                 self._track_episodes(dones, tunnel_class)
+                self._track_monitors(it, dones, tunnel_class)
         self._obs = obs
         t1 = time.time()
         stats = self.checked_update(it, self.alg.update)  # the student before a diverged update is restored
@@ -117,6 +125,36 @@ class DAggerRunner(RunnerBase):
         self._class_episodes[1].index_add_(0, tunnel_class, done.float())
         self._episode_length.masked_fill_(done, 0.0)
 
+    def _track_monitors(self, it: int, dones: torch.Tensor, tunnel_class: torch.Tensor) -> None:
+        """Count the finished episodes of the monitor envs and their successes per class (no host sync).
+
+        Needs a tunnel env (its ``metrics`` hold each env's last finished episode); other envs log no monitors.
+        """
+        metrics, group = getattr(self.env, "metrics", None), self.alg.monitor_group
+        if metrics is None:
+            return
+        done = dones.reshape(-1).bool().to(self.device) & (group >= 0)
+        slot = self._monitor[it % MONITOR_WINDOW].view(-1, 3)  # (group x class, [episodes, successes, bands])
+        index = group.clamp(min=0) * len(TUNNEL_CLASSES) + tunnel_class
+        figures = torch.stack([torch.ones_like(done, dtype=torch.float32),
+                               metrics.last["success"].to(self.device).float(),
+                               metrics.last_band.to(self.device).float()], dim=-1)
+        slot.index_add_(0, index, figures * done.unsqueeze(-1))
+
+    def monitor_success(self) -> dict[str, float]:
+        """Return the monitor envs' success rate and mean band index per class over the last MONITOR_WINDOW
+        iterations, e.g. ``circle/student_success`` (classes and groups without a finished episode left out)."""
+        total = self._monitor.sum(dim=0).cpu()  # (2, C, 3)
+        out = {}
+        for g, who in enumerate(MONITOR_NAMES):
+            for k, name in enumerate(TUNNEL_CLASSES):
+                episodes, successes, bands = total[g, k].tolist()
+                if episodes > 0:
+                    out[f"{name}/{who}_success"] = successes / episodes
+                    out[f"{name}/{who}_band"] = bands / episodes
+                    out[f"{name}/{who}_episodes"] = episodes
+        return out
+
     def _log(self, it: int, start: int, total: int, collect_time: float, learn_time: float, stats: dict) -> None:
         """Write DAgger's scalars next to rsl-rl's (loss and action error per class, beta, buffer, episodes)."""
         writer = self.logger.writer
@@ -129,12 +167,21 @@ class DAggerRunner(RunnerBase):
                     writer.add_scalar(f"Tunnel/{name}/episode_length", float(lengths[k] / counts[k]), it)
                     writer.add_scalar(f"Tunnel/{name}/episodes", float(counts[k]), it)
         self._class_episodes.zero_()
+        monitors = self.monitor_success()
+        self._monitor[(it + 1) % MONITOR_WINDOW].zero_()  # the slot the next iteration fills
+        if writer is not None:
+            for key, value in monitors.items():
+                writer.add_scalar(f"DAgger/{key}", value, it)
         lr = self.alg.optimizer.param_groups[0]["lr"]
         # the student is deterministic: its action std is 0 (rsl-rl's logger expects one)
         self.logger.log(it, start, total, collect_time, learn_time, stats, lr, torch.zeros(1), None)
         if writer is not None:
             sizes = ", ".join(f"{n} {s}" for n, s in zip(TUNNEL_CLASSES, self.alg.buffer.class_size))
             print(f"{'DAgger beta:':>40} {self.alg.beta:.3f}\n{'Buffer chunks:':>40} {sizes}")
+            pairs = [f"{n} {monitors[f'{n}/student_success']:.2f}/{monitors[f'{n}/teacher_success']:.2f}"
+                     for n in TUNNEL_CLASSES if f"{n}/student_success" in monitors and f"{n}/teacher_success" in monitors]
+            if pairs:
+                print(f"{'Success student/teacher:':>40} {', '.join(pairs)} (last {MONITOR_WINDOW} iterations)")
 
     def checkpoint_state(self) -> dict:
         """Return the student's, the optimiser's and beta's state."""
