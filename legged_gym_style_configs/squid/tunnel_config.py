@@ -28,7 +28,10 @@ class TunnelRobotCfg(Go2FlatCfg):
         collision = "window"  # "window": per-world boxes refilled with the wall panels near each robot every step;
         # the whole grid shared by every world (exact, slower with grid size): "boxes" (panels as boxes, curved
         # ones fitted), "pieces" (boxes + exact hulls), "mesh" (the inner triangle mesh); docs/PERFORMANCE.md
-        window_size = 256  # window boxes per world ("window"); the most panels seen within 0.7 m is 184 (circle)
+        # window boxes per world ("window"); 0: sized from the courses at build, 1.3 x the most panels within
+        # window_radius of any probe base position + 8 (default grids: triangle 96, gap 128, half-circle 192, circle
+        # 240; a window that proves too small stops the run with the size it needed)
+        window_size = 0
         window_radius = 0.65  # [m] panels whose box lies this close to the base are in the window: a Go2 part
         # lies at most ~0.5 m from the base, and a policy step moves it ~0.04 m
         wall_thickness = 0.1  # [m] wall panels this thick stop feet that spawn or land deep in a wall

@@ -12,6 +12,8 @@ kept on the device and checked with the solver's overflow flags.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import torch
 import warp as wp
@@ -58,6 +60,47 @@ def fill_window_kernel(
         f = float(j) * 0.1
         shape_transform[first + j] = wp.transform(base + wp.vec3(f, f, -PARK_DEPTH - f), wp.quat_identity())
         shape_scale[first + j] = wp.vec3(0.01, 0.01, 0.01)
+
+
+WINDOW_MARGIN = 1.3  # auto window size: this factor over the most panels in reach of any probe point, plus 8
+PROBE_HEIGHTS = (0.1, 0.2, 0.3)  # [m] probe points above the walkway floor (a standing to crouching base)
+PROBE_SIDE = 0.12  # [m] and this far to either side of the walkway
+
+
+def quat_matrices(q: np.ndarray) -> np.ndarray:
+    """Return the rotation matrices (P, 3, 3) of xyzw unit quaternions (P, 4)."""
+    x, y, z, w = q.T
+    return np.stack([
+        np.stack([1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)], -1),
+        np.stack([2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)], -1),
+        np.stack([2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)], -1),
+    ], 1)
+
+
+def panels_in_reach(xform: np.ndarray, half: np.ndarray, points: np.ndarray, radius: float) -> np.ndarray:
+    """Return per point (Q, 3) how many of the boxes (``xform`` (P, 7) xyz + xyzw, ``half`` (P, 3)) lie within
+    ``radius`` of it: the count ``fill_window_kernel`` would put in a window at that base position."""
+    xform, half, points = (np.asarray(a, dtype=np.float32) for a in (xform, half, points))
+    rot = quat_matrices(xform[:, 3:7])  # (P, 3, 3) box-to-world
+    local = np.einsum("pji,pqj->pqi", rot, points[None, :, :] - xform[:, None, :3])  # (P, Q, 3) in box frames
+    closest = np.clip(local, -half[:, None, :], half[:, None, :])
+    return (np.linalg.norm(local - closest, axis=-1) < radius).sum(axis=0)
+
+
+def auto_window_size(panels: dict[str, np.ndarray], probes: list[np.ndarray], radius: float) -> tuple[int, int]:
+    """Return (window size, most panels in reach of a probe point) for the cells' probe points (one (Q, 3) array
+    per cell, row-major like ``panels``): the most times WINDOW_MARGIN plus 8, rounded up to a multiple of 16.
+
+    Why: the explicit broad phase tests every robot shape against every window box (27 x window_size pairs per
+    world and substep) and MuJoCo-Warp carries the boxes as geoms of every world; a triangle course never has
+    more than ~60 panels within 0.65 m of a base, a circle course ~175, so one size for all wastes up to 4x.
+    """
+    most = 0
+    for cell, points in enumerate(probes):
+        lo, hi = int(panels["start"][cell]), int(panels["end"][cell])
+        if hi > lo and len(points):
+            most = max(most, int(panels_in_reach(panels["xform"][lo:hi], panels["half"][lo:hi], points, radius).max()))
+    return int(math.ceil((WINDOW_MARGIN * most + 8) / 16.0) * 16), most
 
 
 class CollisionWindow:

@@ -81,6 +81,9 @@ class TunnelRobot(LeggedRobot):
         if self._window_offset is not None:
             t = self.terrain
             self.collision_window = CollisionWindow(t.window_panels(), s, self._window_offset, t.window_size, t.window_radius)
+            if t.window_most is not None:
+                print(f"[tunnel] collision window: {t.window_size} boxes per world (tunnel.window_size=0: at most "
+                      f"{t.window_most} panels lie within {t.window_radius} m of a probe base position)")
             s.pre_physics.append(self.collision_window.update)
 
     def _init_buffers(self) -> None:

@@ -15,6 +15,7 @@ import torch
 import warp as wp
 
 import newton
+from squid.envs.squid.collision_window import PROBE_HEIGHTS, PROBE_SIDE, auto_window_size
 from squid.tunnels import TUNNEL_CLASSES, CourseOptions, make_grid, make_scenario_grid
 from squid.tunnels.difficulty import BANDS, band_of
 from squid.tunnels.walkway import walkway
@@ -111,6 +112,9 @@ class TunnelTerrain:
             raise ValueError(f"tunnel.collision={self.collision!r}; allowed: {', '.join(map(repr, COLLISION_MODES))}")
         self.panel_friction = float(getattr(tcfg, "panel_friction", 0.5))
         self.window_size = int(getattr(tcfg, "window_size", 256))
+        if self.window_size < 0:
+            raise ValueError(f"tunnel.window_size={self.window_size}; allowed: 0 (sized from the courses) or a "
+                             f"positive number of window boxes per world")
         self.window_radius = float(getattr(tcfg, "window_radius", 0.65))
         self.num_rows, self.num_cols = self.grid.num_rows, self.grid.num_cols
         self.device = device
@@ -118,6 +122,11 @@ class TunnelTerrain:
         self._ray_meshes: dict[int, wp.Mesh] = {}
         self._build_tensors(int(tcfg.centerline_points))
         self._ray_meshes.clear()
+        self._window_panels: dict[str, np.ndarray] | None = None
+        self.window_most = None  # the most panels in reach of a probe point ("window" with window_size 0)
+        if self.collision == "window" and self.window_size == 0:
+            self.window_size, self.window_most = auto_window_size(self.window_panels(), self.window_probes(),
+                                                                  self.window_radius)
 
     def _build_tensors(self, m: int) -> None:
         """Resample every course's centerline to ``m`` points in grid coordinates, with floor and ceiling."""
@@ -212,11 +221,33 @@ class TunnelTerrain:
                                         hx=0.01, hy=0.01, hz=0.01, cfg=cfg, label=f"tunnel_window_{k}")
         return first
 
+    def window_probes(self) -> list[np.ndarray]:
+        """Return per cell (row-major) the base positions the auto window size is taken over (Q, 3): every
+        resampled walkway point at PROBE_HEIGHTS above the floor, on the walkway and PROBE_SIDE to either side."""
+        up = np.array([0.0, 0.0, 1.0])
+        probes = []
+        for i in range(self.num_rows):
+            for j in range(self.num_cols):
+                points, tangent = self.cl_points[i, j].cpu().numpy(), self.cl_tangents[i, j].cpu().numpy()
+                side = np.cross(up, tangent)
+                side /= np.linalg.norm(side, axis=-1, keepdims=True) + 1e-9
+                floor = self.cl_floor[i, j].cpu().numpy()
+                base = np.concatenate([points[:, :2], floor[:, None]], axis=-1)
+                probes.append(np.concatenate([base + dy * side + [0.0, 0.0, dz]
+                                              for dz in PROBE_HEIGHTS for dy in (-PROBE_SIDE, 0.0, PROBE_SIDE)]))
+        return probes
+
     def window_panels(self) -> dict[str, np.ndarray]:
         """Return every cell's panels as boxes: ``xform`` (P, 7) xyz + xyzw, ``half`` (P, 3), ``start``/``end``.
 
         Cells are indexed row-major (``row * num_cols + col``), as ``CollisionWindow.set_cells`` expects.
         """
+        if self._window_panels is None:
+            self._window_panels = self._build_window_panels()
+        return self._window_panels
+
+    def _build_window_panels(self) -> dict[str, np.ndarray]:
+        """Compute ``window_panels`` once."""
         xforms, halves = [], []
         start = np.zeros(self.num_rows * self.num_cols, dtype=np.int64)
         end = np.zeros_like(start)

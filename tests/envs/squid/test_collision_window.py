@@ -128,3 +128,65 @@ def test_window_boxes_leave_the_robots_friction_draw_in_charge():
     np.testing.assert_allclose(mu[:, s.shapes_per_world:], lo)
     np.testing.assert_allclose(mu[:, : s.shapes_per_world], env.friction_coeffs.numpy().repeat(s.shapes_per_world, 1))
     assert np.all(mu[:, : s.shapes_per_world] >= lo)
+
+
+def test_panels_in_reach_counts_what_the_kernel_fills(terrain):
+    """The auto size's numpy count at a base position equals the number of boxes the Warp kernel fills there."""
+    from squid.envs.squid.collision_window import PARK_DEPTH, CollisionWindow, panels_in_reach
+
+    panels = terrain.window_panels()
+    probes = terrain.window_probes()
+    rng = np.random.default_rng(1)
+    n, size = 16, 512
+    cells = rng.integers(0, len(probes), n)
+    base = np.stack([probes[c][rng.integers(0, len(probes[c]))] for c in cells]) + rng.normal(0, 0.05, (n, 3))
+    scene = _fake_scene(base, size)
+    window = CollisionWindow(panels, scene, 0, size, R_WINDOW)
+    window.set_cells(torch.as_tensor(cells))
+    window.update()
+    z = scene.model.shape_transform.numpy().reshape(n, size, 7)[:, :, 2]
+    filled = (z > base[:, 2:3] - PARK_DEPTH / 2).sum(axis=1)
+    expected = [int(panels_in_reach(panels["xform"][panels["start"][c]:panels["end"][c]],
+                                    panels["half"][panels["start"][c]:panels["end"][c]], base[w:w + 1], R_WINDOW)[0])
+                for w, c in enumerate(cells)]
+    assert min(expected) > 0
+    np.testing.assert_array_equal(filled, expected)
+
+
+def test_window_size_zero_is_sized_from_the_courses():
+    """window_size=0: 1.3 x the most panels in reach of a probe + 8, rounded up to 16; a negative size is refused."""
+    from squid.envs.squid.collision_window import panels_in_reach
+    from squid.envs.squid.tunnel_terrain import TunnelTerrain
+
+    cfg = small_tunnel_cfg("squid_triangle", window_size=0).tunnel
+    t = TunnelTerrain(cfg, torch.device("cpu"))
+    p = t.window_panels()
+    most = max(int(panels_in_reach(p["xform"][p["start"][c]:p["end"][c]], p["half"][p["start"][c]:p["end"][c]],
+                                   pts, t.window_radius).max()) for c, pts in enumerate(t.window_probes()))
+    assert t.window_most == most > 0
+    assert t.window_size % 16 == 0 and 1.3 * most + 8 <= t.window_size < 1.3 * most + 24
+    cfg.window_size = 100
+    assert TunnelTerrain(cfg, torch.device("cpu")).window_size == 100  # an explicit size is kept
+    cfg.window_size = -1
+    with pytest.raises(ValueError, match=r"tunnel.window_size=-1.*0 \(sized from the courses\)"):
+        TunnelTerrain(cfg, torch.device("cpu"))
+
+
+def test_auto_window_rollout_matches_a_full_window():
+    """The same actions walk the same way with the auto-sized window as with 256 boxes (only parked slots differ)."""
+    from squid.envs.squid.tunnel_robot import TunnelRobot
+
+    trajectories, sizes = [], []
+    for size in (0, 256):
+        env = TunnelRobot(small_tunnel_cfg("squid_triangle", num_envs=2, window_size=size, num_blocks=1))
+        sizes.append(env.terrain.window_size)
+        torch.manual_seed(0)
+        actions = 0.5 * torch.randn(40, env.num_envs, env.num_actions)
+        poses = []
+        for a in actions:
+            env.step(a)
+            poses.append(env.base_pos.clone())
+        env.check_overflow()
+        trajectories.append(torch.stack(poses))
+    assert sizes[0] < 256
+    np.testing.assert_allclose(trajectories[0].numpy(), trajectories[1].numpy(), atol=2e-3)
