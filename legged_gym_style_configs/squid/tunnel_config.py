@@ -32,8 +32,9 @@ class TunnelRobotCfg(Go2FlatCfg):
         # window_radius of any probe base position + 8 (default grids: triangle 96, gap 128, half-circle 192, circle
         # 240; a window that proves too small stops the run with the size it needed)
         window_size = 0
-        window_radius = 0.65  # [m] panels whose box lies this close to the base are in the window: a Go2 part
-        # lies at most ~0.5 m from the base, and a policy step moves it ~0.04 m
+        window_radius = 0.65  # [m] panels whose box lies this close to the base are in the window: in the
+        # committed experts' rollouts no collider point lay farther than 0.587 m from the base (0.622 m at the joint
+        # limits), a policy step moves it ~0.04 m and contacts start 0.01 m out (docs/PERFORMANCE.md)
         wall_thickness = 0.1  # [m] wall panels this thick stop feet that spawn or land deep in a wall
         stance_half_width = 0.19  # [m] feet's lateral offset, for the floor height under them at spawn
         contact_gap = 0.01  # [m] contacts are generated within this distance of a wall panel
