@@ -1,0 +1,105 @@
+"""Collision-window sizing figures: panels in reach per task, and a committed policy's window fill and collider reach.
+
+    python benchmarks/window_reach.py --tasks squid_triangle squid_gap squid_half_circle squid_circle
+    python benchmarks/window_reach.py --run logs/squid_circle/2026-12-13_12-47-08 --num_envs 16 --steps 250
+
+The first form prints, per task's default grid, the most panels within ``tunnel.window_radius`` of a probe base
+position and the window size ``tunnel.window_size=0`` picks. The second walks the run's policy on its own class
+(rows 0-5) and prints the most panels its windows held and how far any collider point got from the base.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+
+import numpy as np
+import torch
+
+sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+
+
+def collider_radii(model, count: int) -> np.ndarray:
+    """Return a bounding radius per robot shape (sphere, capsule, cylinder, box) around its own origin."""
+    types, scale = model.shape_type.numpy()[:count], model.shape_scale.numpy()[:count]
+    out = []
+    for t, s in zip(types, scale):
+        out.append({3: s[0], 4: s[0] + s[1], 6: np.hypot(s[0], s[1])}.get(int(t), float(np.linalg.norm(s))))
+    return np.asarray(out)
+
+
+def collider_reach(scene, radii: np.ndarray) -> np.ndarray:
+    """Return per world the farthest collider point from the base origin [m] in the scene's current state."""
+    from scipy.spatial.transform import Rotation
+
+    n = scene.num_envs
+    body_q = scene.state_0.body_q.numpy().reshape(n, -1, 7)
+    shape_body, shape_x = scene.model.shape_body.numpy(), scene.model.shape_transform.numpy()
+    far = np.zeros(n)
+    for k, r in enumerate(radii):
+        body = body_q[:, shape_body[k]]
+        p = Rotation.from_quat(body[:, 3:]).apply(shape_x[k, :3]) + body[:, :3]
+        far = np.maximum(far, np.linalg.norm(p - body_q[:, 0, :3], axis=1) + r)
+    return far
+
+
+def task_rows(tasks: list[str]) -> None:
+    """Print the auto window size of each task's default grid."""
+    from squid.envs import task_registry
+    from squid.envs.squid.tunnel_terrain import TunnelTerrain
+
+    print("| task | grid | most panels in reach of a probe | window boxes (window_size=0) |\n|---|---|---:|---:|")
+    for task in tasks:
+        cfg, _ = task_registry.get_cfgs(task)
+        cfg.tunnel.window_size = 0
+        t = TunnelTerrain(cfg.tunnel, torch.device("cpu"))
+        print(f"| {task} | {t.num_rows} x {t.num_cols} | {t.window_most} | {t.window_size} |", flush=True)
+
+
+def run_row(run: str, num_envs: int, steps: int, device: str) -> None:
+    """Walk a committed policy on its class and print its window fill and collider reach."""
+    from squid.eval.policies import load_policy_run, make_kind
+    from squid.rl.training import make_env
+
+    from squid.envs import task_registry
+
+    policy_run = load_policy_run(run)
+    task = policy_run.task  # its task's current defaults (grid, window), the policy of the run
+    env_cfg, train_cfg = task_registry.get_cfgs(task)
+    env_cfg.env.num_envs, env_cfg.sim.device = num_envs, device
+    env_cfg.tunnel.max_init_level = env_cfg.tunnel.num_rows - 1
+    env, _, _ = make_env(task, env_cfg=env_cfg, train_cfg=train_cfg)
+    actor = make_kind(policy_run).build(env)
+    radii = collider_radii(env.scene.model, env.scene.shapes_per_world)
+    reach = []
+    with torch.inference_mode():
+        obs = env.get_observations()
+        for _ in range(steps):
+            obs, _, _, _ = env.step(actor(obs))
+            reach.append(collider_reach(env.scene, radii))
+    r = np.concatenate(reach)
+    w = env.collision_window
+    print(f"{run}: {steps} steps x {num_envs} envs: most panels in a window {int(w.max_count_torch.item())} of "
+          f"{w.window_size}; farthest collider point from the base: max {r.max():.3f} m, p99 {np.percentile(r, 99):.3f} m, "
+          f"median {np.median(r):.3f} m")
+
+
+def main() -> None:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--tasks", nargs="*", default=[])
+    p.add_argument("--run", default="")
+    p.add_argument("--num_envs", type=int, default=16)
+    p.add_argument("--steps", type=int, default=250)
+    p.add_argument("--device", default="cpu")
+    a = p.parse_args()
+    if not a.tasks and not a.run:
+        p.error("give --tasks and/or --run")
+    if a.tasks:
+        task_rows(a.tasks)
+    if a.run:
+        run_row(a.run, a.num_envs, a.steps, a.device)
+
+
+if __name__ == "__main__":
+    main()
