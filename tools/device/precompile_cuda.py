@@ -19,7 +19,21 @@ import time
 
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)))))
 
-TASKS = [("squid_circle", {}), ("squid_triangle", {}), ("squid_mixed", {"depth": True}), ("go2_posture", {})]
+TASKS = [("squid_circle", {}), ("squid_triangle", {}), ("squid_half_circle", {}), ("squid_gap", {}),
+         ("squid_mixed", {"depth": True}), ("go2_posture", {})]
+
+
+def full_grid_window_size(task: str) -> int:
+    """Return the window size ``tunnel.window_size=0`` picks for the task's default grid (the GPU runs'), so
+    that the tiny CPU model has the same geoms per world and its size-specialised modules hash alike."""
+    import torch
+
+    from squid.envs import task_registry
+    from squid.envs.squid.tunnel_terrain import TunnelTerrain
+
+    cfg, _ = task_registry.get_cfgs(task)
+    cfg.tunnel.window_size = 0
+    return TunnelTerrain(cfg.tunnel, torch.device("cpu")).window_size
 
 
 def build_envs() -> None:
@@ -33,6 +47,8 @@ def build_envs() -> None:
         cfg, tc = task_registry.get_cfgs(task)
         cfg.env.num_envs, cfg.sim.device = 4, "cpu"
         if hasattr(cfg, "tunnel"):
+            if int(cfg.tunnel.window_size) == 0:
+                cfg.tunnel.window_size = full_grid_window_size(task)
             cfg.tunnel.num_rows, cfg.tunnel.num_cols, cfg.tunnel.num_blocks = 2, len(cfg.tunnel.tunnel_classes), 2
         if opts.get("depth"):
             cfg.depth.enable = True
