@@ -5,6 +5,7 @@
         --metrics_out logs/squid_circle/<run2>/metrics.json
     python squid/scripts/plot_training.py --curve circle=logs/squid_circle/* --curve gap=logs/squid_gap/* \
         --tags Train/mean_reward --out experts.png
+    python squid/scripts/plot_training.py logs/squid_student/<run> --monitors --out student_vs_teacher.png
 
 Run folders given together are one training resumed across folders (``--resume`` starts a new folder): their
 scalars are joined by iteration. ``--curve LABEL=GLOB`` draws several such trainings into the same panels.
@@ -83,6 +84,35 @@ def plot_run(run_dir: str | list[str], out: str, tags: list[str], title: str | N
     return plot_curves({os.path.relpath(dirs[-1]): dirs}, out, tags, title or os.path.relpath(dirs[-1]))
 
 
+def plot_monitors(run_dirs: list[str], out: str, title: str | None = None) -> str:
+    """Draw the DAgger monitor envs' success per tunnel class (``DAgger/<class>/{student,teacher}_success``): one
+    panel per class, the student against its teacher over the iterations (a resumed student: its folders in order)."""
+    series = load_scalars(run_dirs)
+    classes = sorted({t.split("/")[1] for t in series if t.startswith("DAgger/") and t.endswith("_success")})
+    if not classes:
+        raise ValueError(f"no DAgger/<class>/student_success scalars in {', '.join(run_dirs)} "
+                         f"(students distilled with runner.monitor_fraction > 0 log them)")
+    fig, axes = plt.subplots(1, len(classes), figsize=(3.4 * len(classes), 2.9), squeeze=False)
+    for ax, name in zip(axes.flat, classes):
+        for who, style in (("teacher", "--"), ("student", "-")):
+            tag = f"DAgger/{name}/{who}_success"
+            if tag in series:
+                steps, values = zip(*series[tag])
+                ax.plot(steps, values, style, lw=1.3, label=who)
+        ax.set_ylim(-0.02, 1.02)
+        ax.set_title(name, fontsize=9)
+        ax.set_xlabel("DAgger iteration", fontsize=8)
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=7)
+    axes.flat[0].set_ylabel("success (last 10 iterations)", fontsize=8)
+    fig.suptitle(title or f"student against teacher: {os.path.relpath(run_dirs[-1])}", fontsize=10)
+    fig.tight_layout()
+    os.makedirs(os.path.dirname(os.path.abspath(out)), exist_ok=True)
+    fig.savefig(out, dpi=110)
+    plt.close(fig)
+    return out
+
+
 def _parse_curve(text: str) -> tuple[str, list[str]]:
     label, sep, pattern = text.partition("=")
     dirs = sorted(d for d in glob.glob(pattern) if os.path.isdir(d))
@@ -99,10 +129,14 @@ if __name__ == "__main__":
     p.add_argument("--tags", nargs="+", default=DEFAULT_TAGS)
     p.add_argument("--title", default=None)
     p.add_argument("--metrics_out", default=None, help="also write the final values of the run folders as JSON")
+    p.add_argument("--monitors", action="store_true",
+                   help="a student's run folders: its success per class against its teacher's (DAgger monitor envs)")
     a = p.parse_args()
     if bool(a.run_dirs) == bool(a.curve):
         p.error("give run folders or --curve LABEL=GLOB (one of the two)")
-    if a.curve:
+    if a.monitors:
+        print(plot_monitors(a.run_dirs, a.out, a.title))
+    elif a.curve:
         print(plot_curves(dict(a.curve), a.out, a.tags, a.title))
     else:
         print(plot_run(a.run_dirs, a.out, a.tags, a.title))

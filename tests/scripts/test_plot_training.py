@@ -52,3 +52,22 @@ def test_final_metrics_name_the_last_iteration_and_values(tmp_path):
     w.close()
     m = final_metrics([str(tmp_path / "r1"), str(tmp_path / "r2")])
     assert m["iteration"] == 7 and m["runs"] == ["r1", "r2"] and m["last"]["Train/mean_reward"] == 70.0
+
+
+def test_monitor_panels_draw_student_and_teacher_per_class(tmp_path):
+    from plot_training import plot_monitors
+
+    run = tmp_path / "student"
+    w = SummaryWriter(log_dir=str(run))
+    for it in range(5):
+        for name in ("circle", "gap"):
+            w.add_scalar(f"DAgger/{name}/student_success", 0.1 * it, it)
+            w.add_scalar(f"DAgger/{name}/teacher_success", 0.9, it)
+    w.close()
+    image = plt_image.imread(plot_monitors([str(run)], str(tmp_path / "m.png")))[..., :3]
+    assert image.shape[:2] == (319, 748), "one panel per class (3.4 x 2.9 in at 110 dpi)"
+    for colour in ((0x1F, 0x77, 0xB4), (0xFF, 0x7F, 0x0E)):  # teacher, student
+        assert (abs(image * 255 - colour).max(axis=-1) < 30).sum() > 20, f"no line drawn in colour {colour}"
+    _write(tmp_path / "ppo", range(3), float)
+    with pytest.raises(ValueError, match="monitor_fraction"):
+        plot_monitors([str(tmp_path / "ppo")], str(tmp_path / "x.png"))
