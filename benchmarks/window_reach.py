@@ -72,17 +72,23 @@ def run_row(run: str, num_envs: int, steps: int, device: str) -> None:
     env, _, _ = make_env(task, env_cfg=env_cfg, train_cfg=train_cfg)
     actor = make_kind(policy_run).build(env)
     radii = collider_radii(env.scene.model, env.scene.shapes_per_world)
-    reach = []
+    reach, pairs, contacts = [], [], []
+    scene = env.scene
     with torch.inference_mode():
         obs = env.get_observations()
         for _ in range(steps):
             obs, _, _, _ = env.step(actor(obs))
-            reach.append(collider_reach(env.scene, radii))
+            reach.append(collider_reach(scene, radii))
+            # the last substep's broad-phase candidates (the narrow phase's work) and contacts, per world
+            pairs.append(int(scene.pipeline.broad_phase_pair_count.numpy()[0]) / num_envs)
+            contacts.append(int(scene.contacts.rigid_contact_count.numpy()[0]) / num_envs)
     r = np.concatenate(reach)
     w = env.collision_window
     print(f"{run}: {steps} steps x {num_envs} envs: most panels in a window {int(w.max_count_torch.item())} of "
           f"{w.window_size}; farthest collider point from the base: max {r.max():.3f} m, p99 {np.percentile(r, 99):.3f} m, "
-          f"median {np.median(r):.3f} m")
+          f"median {np.median(r):.3f} m; per world: broad-phase candidate pairs mean {np.mean(pairs):.1f} "
+          f"(max {np.max(pairs):.1f}) of {scene.model.shape_contact_pair_count // num_envs} listed, contacts mean "
+          f"{np.mean(contacts):.1f} (max {np.max(contacts):.1f})")
 
 
 def main() -> None:
