@@ -20,17 +20,9 @@ import torch
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
 
-def collider_radii(model, count: int) -> np.ndarray:
-    """Return a bounding radius per robot shape (sphere, capsule, cylinder, box) around its own origin."""
-    types, scale = model.shape_type.numpy()[:count], model.shape_scale.numpy()[:count]
-    out = []
-    for t, s in zip(types, scale):
-        out.append({3: s[0], 4: s[0] + s[1], 6: np.hypot(s[0], s[1])}.get(int(t), float(np.linalg.norm(s))))
-    return np.asarray(out)
-
-
 def collider_reach(scene, radii: np.ndarray) -> np.ndarray:
-    """Return per world the farthest collider point from the base origin [m] in the scene's current state."""
+    """Return per world the farthest collider point from the base origin [m] in the scene's current state
+    (``radii``: each robot shape's bounding radius about its origin, Newton's ``shape_collision_radius``)."""
     from scipy.spatial.transform import Rotation
 
     n = scene.num_envs
@@ -59,10 +51,9 @@ def task_rows(tasks: list[str]) -> None:
 
 def run_row(run: str, num_envs: int, steps: int, device: str) -> None:
     """Walk a committed policy on its class and print its window fill and collider reach."""
+    from squid.envs import task_registry
     from squid.eval.policies import load_policy_run, make_kind
     from squid.rl.training import make_env
-
-    from squid.envs import task_registry
 
     policy_run = load_policy_run(run)
     task = policy_run.task  # its task's current defaults (grid, window), the policy of the run
@@ -71,7 +62,7 @@ def run_row(run: str, num_envs: int, steps: int, device: str) -> None:
     env_cfg.tunnel.max_init_level = env_cfg.tunnel.num_rows - 1
     env, _, _ = make_env(task, env_cfg=env_cfg, train_cfg=train_cfg)
     actor = make_kind(policy_run).build(env)
-    radii = collider_radii(env.scene.model, env.scene.shapes_per_world)
+    radii = env.scene.model.shape_collision_radius.numpy()[: env.scene.shapes_per_world]
     reach, pairs, contacts = [], [], []
     scene = env.scene
     with torch.inference_mode():

@@ -24,6 +24,7 @@ def _world_size() -> int:
     return torch.distributed.get_world_size() if torch.distributed.is_initialized() else 1
 
 MONITOR_STUDENT, MONITOR_TEACHER = 0, 1  # monitor_group values; -1: an ordinary env (beta coin per step)
+MONITOR_NAMES = ("student", "teacher")  # indexed by the monitor_group values
 
 
 def monitor_groups(num_envs: int, fraction: float, seed: int, device) -> torch.Tensor:

@@ -10,7 +10,7 @@ import torch
 from rsl_rl.utils.logger import Logger
 
 import squid
-from squid.distill.dagger import DAgger
+from squid.distill.dagger import MONITOR_NAMES, DAgger
 from squid.distill.export import export_student
 from squid.distill.student import make_student
 from squid.distill.teacher_runs import TeacherSpec
@@ -20,7 +20,6 @@ from squid.tunnels import TUNNEL_CLASSES
 
 
 MONITOR_WINDOW = 10  # [iterations] the monitor envs' success rates are logged over this many iterations
-MONITOR_NAMES = ("student", "teacher")  # squid.distill.dagger.MONITOR_STUDENT, MONITOR_TEACHER
 
 
 class DAggerRunner(RunnerBase):
@@ -64,7 +63,7 @@ class DAggerRunner(RunnerBase):
         self._class_episodes = torch.zeros(2, len(TUNNEL_CLASSES), device=self.device)  # length sums, counts
         # monitor envs (student alone, teacher alone): episodes, successes and band sums per class over the last
         # MONITOR_WINDOW iterations (a few episodes end per iteration and group)
-        self._monitor = torch.zeros(MONITOR_WINDOW, 2, len(TUNNEL_CLASSES), 3, device=self.device)
+        self._monitor = torch.zeros(MONITOR_WINDOW, len(MONITOR_NAMES), len(TUNNEL_CLASSES), 3, device=self.device)
 
     def _check_obs(self, obs) -> tuple[int, tuple[int, int, int]]:
         """Return (proprio dim, depth (C, H, W)) after checking the env gives the student's groups."""

@@ -17,6 +17,7 @@ import math
 import numpy as np
 import torch
 import warp as wp
+from scipy.spatial.transform import Rotation
 
 PARK_DEPTH = 50.0  # [m] unused window boxes sit this far below the robot, 0.1 m apart, never touching it
 
@@ -67,21 +68,11 @@ PROBE_HEIGHTS = (0.1, 0.2, 0.3)  # [m] probe points above the walkway floor (a s
 PROBE_SIDE = 0.12  # [m] and this far to either side of the walkway
 
 
-def quat_matrices(q: np.ndarray) -> np.ndarray:
-    """Return the rotation matrices (P, 3, 3) of xyzw unit quaternions (P, 4)."""
-    x, y, z, w = q.T
-    return np.stack([
-        np.stack([1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)], -1),
-        np.stack([2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)], -1),
-        np.stack([2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)], -1),
-    ], 1)
-
-
 def panels_in_reach(xform: np.ndarray, half: np.ndarray, points: np.ndarray, radius: float) -> np.ndarray:
     """Return per point (Q, 3) how many of the boxes (``xform`` (P, 7) xyz + xyzw, ``half`` (P, 3)) lie within
     ``radius`` of it: the count ``fill_window_kernel`` would put in a window at that base position."""
     xform, half, points = (np.asarray(a, dtype=np.float32) for a in (xform, half, points))
-    rot = quat_matrices(xform[:, 3:7])  # (P, 3, 3) box-to-world
+    rot = Rotation.from_quat(xform[:, 3:7]).as_matrix().astype(np.float32)  # (P, 3, 3) box-to-world, xyzw
     local = np.einsum("pji,pqj->pqi", rot, points[None, :, :] - xform[:, None, :3])  # (P, Q, 3) in box frames
     closest = np.clip(local, -half[:, None, :], half[:, None, :])
     return (np.linalg.norm(local - closest, axis=-1) < radius).sum(axis=0)

@@ -95,20 +95,25 @@ def test_too_small_window_raises_naming_the_setting(terrain):
         window.check()
 
 
-def test_window_rollout_matches_the_shared_grid():
-    """Walking with the same actions, base trajectories with the window equal those with the whole grid."""
+def _walk(task: str, steps: int, **tunnel):
+    """Return (env, base positions (steps, 2, 3)) of 2 envs stepped with seed-0 random actions."""
     from squid.envs.squid.tunnel_robot import TunnelRobot
 
+    env = TunnelRobot(small_tunnel_cfg(task, num_envs=2, num_blocks=1, **tunnel))
+    torch.manual_seed(0)
+    poses = []
+    for a in 0.5 * torch.randn(steps, env.num_envs, env.num_actions):
+        env.step(a)
+        poses.append(env.base_pos.clone())
+    return env, torch.stack(poses)
+
+
+def test_window_rollout_matches_the_shared_grid():
+    """Walking with the same actions, base trajectories with the window equal those with the whole grid."""
     trajectories = []
     for mode in ("window", "boxes"):
-        env = TunnelRobot(small_tunnel_cfg("squid_circle", num_envs=2, collision=mode, num_blocks=1))
-        torch.manual_seed(0)
-        actions = 0.5 * torch.randn(30, env.num_envs, env.num_actions)
-        poses = []
-        for a in actions:
-            env.step(a)
-            poses.append(env.base_pos.clone())
-        trajectories.append(torch.stack(poses))
+        env, poses = _walk("squid_circle", 30, collision=mode)
+        trajectories.append(poses)
         if mode == "window":
             assert env.scene.model.shape_count == 2 * env.scene.shape_stride  # no shared shapes at all
     np.testing.assert_allclose(trajectories[0].numpy(), trajectories[1].numpy(), atol=2e-3)
@@ -174,19 +179,11 @@ def test_window_size_zero_is_sized_from_the_courses():
 
 def test_auto_window_rollout_matches_a_full_window():
     """The same actions walk the same way with the auto-sized window as with 256 boxes (only parked slots differ)."""
-    from squid.envs.squid.tunnel_robot import TunnelRobot
-
     trajectories, sizes = [], []
     for size in (0, 256):
-        env = TunnelRobot(small_tunnel_cfg("squid_triangle", num_envs=2, window_size=size, num_blocks=1))
+        env, poses = _walk("squid_triangle", 40, window_size=size)
         sizes.append(env.terrain.window_size)
-        torch.manual_seed(0)
-        actions = 0.5 * torch.randn(40, env.num_envs, env.num_actions)
-        poses = []
-        for a in actions:
-            env.step(a)
-            poses.append(env.base_pos.clone())
         env.check_overflow()
-        trajectories.append(torch.stack(poses))
+        trajectories.append(poses)
     assert sizes[0] < 256
     np.testing.assert_allclose(trajectories[0].numpy(), trajectories[1].numpy(), atol=2e-3)
