@@ -141,6 +141,10 @@ class LeggedRobotCfg(BaseConfig):
         gravity = [0.0, 0.0, -9.81]  # [m/s^2]
         device = "cuda:0"  # 'cpu' for smoke runs; Warp and torch share it
         use_cuda_graph = True  # capture one policy step (decimation physics steps) as a Warp graph
+        # on CUDA, also replay the task logic after the physics (rewards, resets, observations: several hundred small
+        # torch ops) as one CUDA graph; it is checked against the eager step over step_graph_check_steps steps first
+        step_graph = True
+        step_graph_check_steps = 4
         solver_iterations = 10
         solver_ls_iterations = 20
         nconmax = 64  # contacts per world; sized for the worst case (a lying robot), checked every step

@@ -19,6 +19,7 @@ from squid.envs.base.exact_state import config_fingerprint, load_tensors, tensor
 from squid.envs.base.newton_scene import NewtonScene
 from squid.envs.base.observations import ObsGroup, ObsTerm
 from squid.envs.base.rewards import LeggedRewards
+from squid.envs.base.step_graph import StepGraph
 from squid.utils.checkpoint import generator_state, set_generator_state
 from squid.utils.math import quat_rotate_inverse, wrap_to_pi, yaw_from_quat
 
@@ -61,6 +62,7 @@ class LeggedRobot(LeggedRewards, VecEnv):
         self.reset_idx(torch.ones(self.num_envs, dtype=torch.bool, device=self.device))
         self._refresh_state()
         self.obs_buf = self.compute_observations()
+        self.step_graph = StepGraph.for_env(self)
 
     # ------------------------------------------------------------------------------------------ set-up
     def _bind_views(self) -> None:
@@ -113,6 +115,8 @@ class LeggedRobot(LeggedRewards, VecEnv):
         self.termination_reasons = {"contact": torch.zeros_like(self.reset_buf), "orientation": torch.zeros_like(self.reset_buf),
                                     "nonfinite_action": torch.zeros_like(self.reset_buf)}
         self.nonfinite_action_count = torch.zeros((), dtype=torch.long, device=d)  # envs given NaN/inf actions, ever
+        self.action_finite = torch.ones(n, dtype=torch.bool, device=d)  # this step's actions were finite
+        self._push_now = torch.zeros((), dtype=torch.bool, device=d)  # set on the host before each step
 
     def _randomize_physics(self) -> None:
         """Draw per-env friction and added base mass once (legged_gym's start-up randomisation)."""
@@ -170,37 +174,85 @@ class LeggedRobot(LeggedRewards, VecEnv):
         return self.obs_buf
 
     def step(self, actions: torch.Tensor):
-        """Apply actions for one policy step, then return (obs, rewards, dones, extras) with auto-reset."""
+        """Apply actions for one policy step, then return (obs, rewards, dones, extras) with auto-reset.
+
+        Three parts: the actions become PD targets (eager, a few ops), the physics runs as a Warp graph, and
+        the task logic after it (``_after_physics``: rewards, terminations, resets, observations, several
+        hundred small torch ops) is replayed as one CUDA graph on the GPU (``sim.step_graph``, ``StepGraph``).
+        """
+        if self.step_graph is not None:
+            self.step_graph.prepare(self._graph_key())
+        self._apply_actions(actions)
+        self.scene.step()
+        if self.common_step_counter % self.overflow_check_interval == 0:
+            self.check_overflow()
+        self.common_step_counter += 1
+        if self.cfg.domain_rand.push_robots:
+            self._push_now.fill_(self.common_step_counter % self.push_interval == 0)
+        if self.step_graph is not None:
+            outputs, cloned = self.step_graph.run()
+        else:
+            outputs, cloned = self._after_physics(), False
+        return self._step_outputs(outputs, cloned)
+
+    def _apply_actions(self, actions: torch.Tensor) -> None:
+        """Clip the actions into ``self.actions`` and set the PD targets (buffers the graphs read, in place)."""
         clip = self.cfg.normalization.clip_actions
         actions = actions.to(self.device)
         # a NaN or inf action would turn that world's physics, observations and rewards into NaN for good: it is
         # replaced by the default pose, and the env is reset at the end of this step and counted (no host sync)
-        finite = torch.isfinite(actions).all(dim=-1)
-        self.actions.copy_(torch.where(finite.unsqueeze(-1), torch.clamp(actions, -clip, clip), 0.0))
+        self.action_finite.copy_(torch.isfinite(actions).all(dim=-1))
+        self.actions.copy_(torch.where(self.action_finite.unsqueeze(-1), torch.clamp(actions, -clip, clip), 0.0))
         self.dof_target.copy_(self.default_dof_pos + self.cfg.control.action_scale * self.actions)
-        self.scene.step()
+
+    def _after_physics(self) -> dict[str, torch.Tensor]:
+        """Everything of a step after the physics, as named tensors (``StepGraph`` captures this on CUDA).
+
+        Graph-safe: no host reads, fixed shapes, and every tensor carried to the next step is written in place
+        (a replay reads the memory the capture saw; tests/envs/base/test_step_graph.py poisons the rest).
+        """
         # only capacity bits drop contacts or constraints; solver iteration limits are not failures
         self.overflow_seen |= (self.overflow & CAPACITY_OVERFLOW_BITS).any()
-        if self.common_step_counter % self.overflow_check_interval == 0:
-            self.check_overflow()
-        self.common_step_counter += 1
         self.episode_length_buf += 1
         self._refresh_state()
         self.energy_buf += self.abs_torque_dt.sum(dim=-1)
         self._post_physics()
         self.check_termination()
+        finite = self.action_finite
         self.termination_reasons["nonfinite_action"] = ~finite
         self.reset_buf |= ~finite
         self.nonfinite_action_count += (~finite).sum()
         self.compute_reward()
-        extras = self._episode_extras(self.reset_buf)
+        episode = self._episode_extras(self.reset_buf)["episode"]
         self.reset_idx(self.reset_buf)
         self._refresh_state()
-        self.obs_buf = self.compute_observations()
+        obs = self._observation_groups()
         self.last_actions.copy_(self.actions)
         self.last_dof_vel.copy_(self.dof_vel)
-        extras["time_outs"] = self.time_out_buf.clone()
-        return self.obs_buf, self.rew_buf.clone(), self.reset_buf.clone(), extras
+        out = {f"obs/{k}": v for k, v in obs.items()}
+        out.update({f"episode/{k}": v for k, v in episode.items()})
+        out.update(rew=self.rew_buf, reset=self.reset_buf, time_outs=self.time_out_buf)
+        return out
+
+    def _step_outputs(self, out: dict[str, torch.Tensor], cloned: bool) -> tuple:
+        """Turn ``_after_physics``'s tensors into rsl-rl's (obs, rewards, dones, extras).
+
+        A graph's outputs live in its memory and the next replay overwrites them, so ``StepGraph`` hands out
+        copies (``cloned``); the eager step's are fresh tensors already, except the buffers cloned here.
+        """
+        obs = TensorDict({k[4:]: v for k, v in out.items() if k.startswith("obs/")},
+                         batch_size=[self.num_envs], device=self.device)
+        self.obs_buf = self._finish_observations(obs)
+        extras = {"episode": {k[8:]: v for k, v in out.items() if k.startswith("episode/")}}
+        if cloned:
+            extras["time_outs"] = out["time_outs"]
+            return self.obs_buf, out["rew"], out["reset"], extras
+        extras["time_outs"] = out["time_outs"].clone()
+        return self.obs_buf, out["rew"].clone(), out["reset"].clone(), extras
+
+    def _graph_key(self) -> tuple:
+        """Host-side settings ``_after_physics`` branches on: a change makes ``StepGraph`` capture again."""
+        return ()
 
     def check_overflow(self) -> None:
         """Raise if any world overflowed its contact or constraint buffers (dropped contacts sink robots)."""
@@ -241,9 +293,12 @@ class LeggedRobot(LeggedRewards, VecEnv):
             heading = yaw_from_quat(self.base_quat)
             err = wrap_to_pi(self.heading_target - heading)
             self.commands[:, 2] = torch.clamp(self.cfg.commands.heading_gain * err, -1.0, 1.0)
-        if self.cfg.domain_rand.push_robots and self.common_step_counter % self.push_interval == 0:
+        if self.cfg.domain_rand.push_robots:
+            # drawn every step and applied where the host set _push_now: the same ops on every step, so that the
+            # step graph needs no host branch (the pushes fall on the same steps as legged_gym's)
             v = self.cfg.domain_rand.max_push_vel_xy
-            self.joint_qd[:, 0:2] = (2.0 * torch.rand(self.num_envs, 2, device=self.device) - 1.0) * v
+            push = (2.0 * torch.rand(self.num_envs, 2, device=self.device) - 1.0) * v
+            self.joint_qd[:, 0:2] = torch.where(self._push_now, push, self.joint_qd[:, 0:2])
 
     def check_termination(self) -> None:
         """Set ``reset_buf``: a contact on a terminal body, a flip past 90 degrees tilt, or the time limit."""
@@ -303,11 +358,16 @@ class LeggedRobot(LeggedRewards, VecEnv):
 
     def compute_observations(self) -> TensorDict:
         """Return a TensorDict of every observation group."""
-        return TensorDict(
-            {name: group.compute() for name, group in self.obs_groups.items()},
-            batch_size=[self.num_envs],
-            device=self.device,
-        )
+        obs = TensorDict(self._observation_groups(), batch_size=[self.num_envs], device=self.device)
+        return self._finish_observations(obs)
+
+    def _observation_groups(self) -> dict[str, torch.Tensor]:
+        """Return every observation group's tensor (graph-safe: it runs inside ``_after_physics``)."""
+        return {name: group.compute() for name, group in self.obs_groups.items()}
+
+    def _finish_observations(self, obs: TensorDict) -> TensorDict:
+        """Add observations made outside the step graph (TunnelRobot: the depth augmentation's own generator)."""
+        return obs
 
     def _episode_extras(self, done: torch.Tensor) -> dict:
         """Return per-episode means over each env's last finished episode (rolling, host-sync free)."""

@@ -148,7 +148,7 @@ class TunnelRobot(LeggedRobot):
         # new ground this refresh; the reward reads the post-physics refresh (the post-reset one is overwritten
         # by the next step's before any reward reads it)
         self.progress_gain = best - self.progress
-        self.progress = best
+        self.progress.copy_(best)  # in place: the step graph carries it to the next step
         floor = torch.gather(t.cl_floor[rows, cols], 1, idx).squeeze(-1)
         ceiling = torch.gather(t.cl_ceiling[rows, cols], 1, idx).squeeze(-1)
         self.floor_clearance = self.base_pos[:, 2] - floor
@@ -224,15 +224,15 @@ class TunnelRobot(LeggedRobot):
         if self.curriculum_active and self.cfg.tunnel.curriculum:
             frac = self.progress / torch.clamp(self.course_length, min=1e-3)
             new = update_levels(self.levels, self.success_buf, frac, self.terrain.num_rows)
-            self.levels = torch.where(mask, new, self.levels)
-        self.progress = torch.where(mask, torch.zeros_like(self.progress), self.progress)
+            self.levels.copy_(torch.where(mask, new, self.levels))
+        self.progress.masked_fill_(mask, 0.0)
         self.collision_count *= ~mask
         self.wall_touching &= ~mask.unsqueeze(-1)
         if self.collision_window is not None:
             self.collision_window.set_cells(self.levels * self.terrain.num_cols + self.cols)
         cell = (self.levels, self.cols)
         spawn = self.spawn_cells
-        self.env_origins = spawn["point"][cell]
+        self.env_origins.copy_(spawn["point"][cell])
         self.spawn_tangent = spawn["tangent"][cell]
         self.spawn_roll = spawn["roll"][cell]
         self.spawn_floor = spawn["floor"][cell]  # mid-stance floor: feet on both sides of a tilted floor
@@ -258,11 +258,16 @@ class TunnelRobot(LeggedRobot):
         return quat_mul(yaw, roll)
 
     # ------------------------------------------------------------------------------------------ outputs
-    def compute_observations(self):
-        """Add the per-env tunnel class and, when enabled, the augmented depth image to the groups."""
+    def _observation_groups(self) -> dict[str, torch.Tensor]:
+        """Cast the sensors, then add the per-env tunnel class to the groups (inside the step graph)."""
         self._update_sensors()
-        obs = super().compute_observations()
+        obs = super()._observation_groups()
         obs["tunnel_class"] = self.tunnel_class.unsqueeze(-1)
+        return obs
+
+    def _finish_observations(self, obs):
+        """Add the augmented depth image: outside the step graph, since the augmentation draws from its own
+        generator (the camera's buffer is the same memory in and out of the graph)."""
         if self.depth_camera is not None:
             self.depth_raw = self.depth_camera.depth_torch.unsqueeze(1)
             obs["depth"] = self.depth_augmentation(self.depth_raw)
@@ -294,7 +299,8 @@ class TunnelRobot(LeggedRobot):
             raise ValueError(f"rows and cols must have shape ({self.num_envs},), got {tuple(rows.shape)}, {tuple(cols.shape)}")
         if int(rows.max()) >= self.terrain.num_rows or int(cols.max()) >= self.terrain.num_cols:
             raise ValueError(f"course cell out of range: grid is {self.terrain.num_rows} x {self.terrain.num_cols}")
-        self.levels, self.cols = rows.to(self.device).long(), cols.to(self.device).long()
+        self.levels.copy_(rows.to(self.device).long())  # in place: a captured step graph reads these buffers
+        self.cols.copy_(cols.to(self.device).long())
         active, self.curriculum_active = self.curriculum_active, False
         self.reset_idx(torch.ones(self.num_envs, dtype=torch.bool, device=self.device))
         self.curriculum_active = active
@@ -303,6 +309,10 @@ class TunnelRobot(LeggedRobot):
 
     # the per-env episode figures and each world's course cell in the collision window are env state too
     EXACT_STATE_PARTS = ("metrics", "collision_window")
+
+    def _graph_key(self) -> tuple:
+        """The curriculum step of ``reset_idx`` is a host branch (off while ``assign_courses`` respawns)."""
+        return (self.curriculum_active,)
 
     def get_rng_state(self) -> dict:
         """Add the depth augmentation's generator to the base env's."""

@@ -1,0 +1,169 @@
+"""The step's task logic is graph-safe: what a CUDA graph replay would read, the eager step reads too.
+
+A captured graph reads the memory its tensors had at capture. So a tensor that ``_after_physics`` rebinds
+(``self.x = f(...)`` rather than ``self.x.copy_(...)``) must never be read by a later step before it is
+rebound again: a replay would read the stale capture-time copy. On the CPU (no CUDA graphs) the test poisons
+every tensor a step rebinds, repeats the step from the same saved state and demands identical results.
+Eager code outside the step (``assign_courses``, ``set_state``, ``set_exact_state``) must write the buffers
+the step reads in place. The graph itself is compared with the eager step on CUDA (skipped on the CPU).
+"""
+
+from __future__ import annotations
+
+import pytest
+import torch
+from tensordict import TensorDict
+
+from tests.envs.squid.tunnel_helpers import small_tunnel_cfg
+
+
+def _tensors(env) -> dict[str, torch.Tensor]:
+    """Every tensor the env and its exact-state parts hold, by attribute path (dict entries included)."""
+    found = {}
+    owners = {"env": env} | {p: getattr(env, p) for p in env.EXACT_STATE_PARTS if getattr(env, p) is not None}
+    for prefix, obj in owners.items():
+        for name, value in vars(obj).items():
+            if isinstance(value, torch.Tensor):
+                found[f"{prefix}.{name}"] = value
+            elif isinstance(value, dict) and not isinstance(value, TensorDict):
+                found.update({f"{prefix}.{name}[{k}]": v for k, v in value.items() if isinstance(v, torch.Tensor)})
+    return found
+
+
+def _poison(t: torch.Tensor) -> None:
+    """Overwrite a tensor with values no step could produce from it unnoticed."""
+    if t.dtype == torch.bool:
+        t.logical_not_()
+    elif t.is_floating_point():
+        t.fill_(float("nan"))
+    else:
+        t.add_(7)
+
+
+def _step_record(env, actions) -> dict[str, torch.Tensor]:
+    """Step once; return the outputs and every tensor the env holds afterwards, as copies."""
+    obs, rew, dones, extras = env.step(actions)
+    out = {f"obs/{k}": v.clone() for k, v in obs.items()}
+    out.update(rew=rew.clone(), dones=dones.clone(), time_outs=extras["time_outs"].clone())
+    out.update({f"episode/{k}": v.clone() for k, v in extras["episode"].items()})
+    out.update({f"state/{k}": v.clone() for k, v in _tensors(env).items()})
+    return out
+
+
+def _assert_same(a: dict, b: dict) -> None:
+    assert a.keys() == b.keys()
+    bad = [k for k in a if not torch.equal(torch.nan_to_num(a[k].float(), nan=1e30), torch.nan_to_num(b[k].float(), nan=1e30))]
+    assert not bad, f"a step read tensors that an earlier step rebinds (a graph replay would read stale memory): {bad}"
+
+
+def _check_poisoned_step_is_unchanged(env, actions_fn) -> list[str]:
+    """Return the rebound tensors after checking that poisoning them does not change the next step."""
+    torch.manual_seed(3)
+    for k in range(3):
+        env.step(actions_fn(k))
+    before = {k: v.data_ptr() for k, v in _tensors(env).items()}
+    env.step(actions_fn(3))
+    rebound = [k for k, v in _tensors(env).items() if before.get(k) != v.data_ptr()]
+    saved, rng, torch_rng = env.get_exact_state(), env.get_rng_state(), torch.get_rng_state()
+    clean = _step_record(env, actions_fn(4))
+    env.set_exact_state(saved)
+    env.set_rng_state(rng)
+    torch.set_rng_state(torch_rng)
+    held = _tensors(env)
+    for k in rebound:
+        if k in held:
+            _poison(held[k])
+    poisoned = _step_record(env, actions_fn(4))
+    # the poisoned rebound tensors themselves are rebound again by the step; compare everything
+    _assert_same(clean, poisoned)
+    return rebound
+
+
+def _nan_rows(n: int, a: int, rows=(0,)):
+    def actions(k: int) -> torch.Tensor:
+        x = 0.4 * torch.sin(torch.arange(n * a, dtype=torch.float).view(n, a) * 0.37 + 0.7 * k)
+        if k == 4:
+            x[list(rows)] = float("nan")  # the reset path runs in the compared step
+        return x
+    return actions
+
+
+@pytest.fixture(scope="module")
+def tunnel_env():
+    from squid.envs.squid.tunnel_robot import TunnelRobot
+
+    cfg = small_tunnel_cfg("squid_circle", num_envs=3)
+    cfg.noise.add_noise = True  # observation noise draws from the generator inside the step
+    cfg.depth.augment = True
+    return TunnelRobot(cfg)
+
+
+def test_a_tunnel_step_reads_nothing_that_an_earlier_step_rebinds(tunnel_env):
+    env = tunnel_env
+    rebound = _check_poisoned_step_is_unchanged(env, _nan_rows(env.num_envs, env.num_actions))
+    # the check must have something to poison, and must not poison what is carried from step to step
+    assert "env.cl_point" in rebound
+    for carried in ("env.progress", "env.levels", "env.cols", "env.env_origins", "env.commands",
+                    "env.episode_length_buf", "env.collision_count", "metrics._last"):
+        assert carried not in rebound, carried
+
+
+def test_a_pushed_flat_step_reads_nothing_that_an_earlier_step_rebinds(small_env_cfg):
+    from squid.envs.base.legged_robot import LeggedRobot
+
+    cfg = small_env_cfg(3)
+    cfg.noise.add_noise = True
+    cfg.domain_rand.push_robots = True
+    env = LeggedRobot(cfg)
+    env.push_interval = 1  # every step pushes
+    pushed = env.joint_qd[:, :2].clone()
+    _check_poisoned_step_is_unchanged(env, _nan_rows(env.num_envs, env.num_actions, rows=(1,)))
+    assert not torch.equal(pushed, env.joint_qd[:, :2])
+
+
+def test_eager_code_outside_the_step_writes_the_step_buffers_in_place(tunnel_env):
+    env = tunnel_env
+    env.step(torch.zeros(env.num_envs, env.num_actions))
+    before = {k: v.data_ptr() for k, v in _tensors(env).items()}
+    env.step(torch.zeros(env.num_envs, env.num_actions))
+    kept = {k: p for k, p in before.items() if _tensors(env)[k].data_ptr() == p}  # not rebound by a step
+    saved = env.get_exact_state()
+    env.assign_courses(torch.tensor([1, 0, 1]), torch.zeros(3, dtype=torch.long))
+    env.set_state({"levels": torch.tensor([0, 1, 1]), "cols": torch.zeros(3, dtype=torch.long)})
+    env.set_exact_state(saved)
+    moved = [k for k, p in kept.items() if _tensors(env)[k].data_ptr() != p]
+    assert not moved, f"rebound outside the step (a captured graph would not see the new tensors): {moved}"
+    assert env.levels.tolist() == saved["tensors"]["levels"].tolist()
+
+
+def test_the_step_graph_is_off_on_the_cpu(tunnel_env):
+    assert tunnel_env.step_graph is None
+
+
+@pytest.mark.skipif(not torch.cuda.is_available(), reason="CUDA graphs need a GPU")
+def test_the_replayed_step_matches_the_eager_step_on_cuda():
+    from squid.envs.squid.tunnel_robot import TunnelRobot
+
+    def build(graph: bool):
+        cfg = small_tunnel_cfg("squid_circle", num_envs=16)
+        cfg.sim.device = "cuda:0"
+        cfg.sim.step_graph = graph
+        cfg.noise.add_noise = True
+        return TunnelRobot(cfg)
+
+    eager, graphed = build(False), build(True)
+    actions = _nan_rows(16, eager.num_actions, rows=(0, 5))
+    torch.manual_seed(0)
+    graphed.step(actions(0).cuda())  # capture and self-check
+    assert graphed.step_graph.active, graphed.step_graph.failed
+    eager.set_exact_state(graphed.get_exact_state())
+    for k in range(1, 12):
+        torch.manual_seed(k)
+        a = eager.step(actions(k).cuda())
+        torch.manual_seed(k)
+        b = graphed.step(actions(k).cuda())
+        assert torch.equal(a[2], b[2])
+        torch.testing.assert_close(a[1], b[1], atol=1e-4, rtol=1e-4)
+        for key in ("policy", "critic"):
+            torch.testing.assert_close(a[0][key], b[0][key], atol=1e-3, rtol=1e-3)
+    assert graphed.step_graph.replays >= 11
