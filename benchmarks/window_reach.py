@@ -2,10 +2,13 @@
 
     python benchmarks/window_reach.py --tasks squid_triangle squid_gap squid_half_circle squid_circle
     python benchmarks/window_reach.py --run logs/squid_circle/2026-12-13_12-47-08 --num_envs 16 --steps 250
+    python benchmarks/window_reach.py --joint_limits 4096
 
 The first form prints, per task's default grid, the most panels within ``tunnel.window_radius`` of a probe base
 position and the window size ``tunnel.window_size=0`` picks. The second walks the run's policy on its own class
-(rows 0-5) and prints the most panels its windows held and how far any collider point got from the base.
+(rows 0-5) and prints the most panels its windows held and how far any collider point got from the base. The
+third puts the Go2 in random joint configurations within its URDF limits, plus the 8 corner configurations of
+each leg's limit box, and prints the farthest collider point from the base any of them reaches.
 """
 
 from __future__ import annotations
@@ -82,6 +85,34 @@ def run_row(run: str, num_envs: int, steps: int, device: str) -> None:
           f"{np.mean(contacts):.1f} (max {np.max(contacts):.1f})")
 
 
+def limits_row(samples: int, seed: int = 0) -> None:
+    """Print the farthest collider point from the base over joint configurations within the URDF limits."""
+    import itertools
+
+    import newton
+
+    from legged_gym_style_configs.go2.go2_config import Go2FlatCfg
+    from squid.envs.base.newton_scene import NewtonScene
+
+    cfg = Go2FlatCfg()
+    cfg.sim.device = "cpu"
+    corners = np.array(list(itertools.product((0, 1), repeat=3)), dtype=float)  # hip, thigh, calf: lower/upper
+    scene = NewtonScene(cfg, samples + len(corners), "cpu")
+    lo, hi = np.asarray(scene.dof_lower), np.asarray(scene.dof_upper)
+    u = np.random.default_rng(seed).uniform(size=(samples, len(lo)))
+    u = np.concatenate([u, np.tile(corners, (1, len(lo) // 3))])  # every leg in the same corner at once
+    q = scene.state_0.joint_q.numpy().reshape(scene.num_envs, -1)
+    q[:, :7] = [0, 0, 0, 0, 0, 0, 1]  # base at the origin, identity rotation (xyzw)
+    q[:, 7:] = lo + u * (hi - lo)
+    scene.state_0.joint_q.assign(q.reshape(-1))
+    newton.eval_fk(scene.model, scene.state_0.joint_q, scene.state_0.joint_qd, scene.state_0)
+    radii = scene.model.shape_collision_radius.numpy()[: scene.shapes_per_world]
+    r = collider_reach(scene, radii)
+    print(f"joint limits: {samples} random configurations + {len(corners)} corners: farthest collider point from the "
+          f"base: max {r.max():.3f} m (random {r[:samples].max():.3f} m, corners {r[samples:].max():.3f} m), "
+          f"p99 {np.percentile(r[:samples], 99):.3f} m, median {np.median(r[:samples]):.3f} m")
+
+
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--tasks", nargs="*", default=[])
@@ -89,9 +120,12 @@ def main() -> None:
     p.add_argument("--num_envs", type=int, default=16)
     p.add_argument("--steps", type=int, default=250)
     p.add_argument("--device", default="cpu")
+    p.add_argument("--joint_limits", type=int, default=0, help="random configurations within the joint limits")
     a = p.parse_args()
-    if not a.tasks and not a.run:
-        p.error("give --tasks and/or --run")
+    if not a.tasks and not a.run and not a.joint_limits:
+        p.error("give --tasks, --run and/or --joint_limits")
+    if a.joint_limits:
+        limits_row(a.joint_limits)
     if a.tasks:
         task_rows(a.tasks)
     if a.run:
