@@ -41,6 +41,9 @@ class StepGraph:
         self.failed: str | None = None  # why the env steps eagerly, once the check or a capture failed
         self.checked = self.check_steps == 0
         self.replays = 0
+        # the attributes the capture bound to graph memory (state derived each step: ``cl_point``,
+        # ``reward_terms``...); eager code between steps (``assign_courses``) rebinds them, each replay undoes it
+        self.rebound: dict[tuple, torch.Tensor] = {}
 
     @classmethod
     def for_env(cls, env) -> "StepGraph | None":
@@ -72,6 +75,7 @@ class StepGraph:
             return self.env._after_physics(), False
         self.graph.replay()
         self.replays += 1
+        _rebind(self.env, self.rebound)
         return self._copies(), True
 
     def _copies(self) -> dict[str, torch.Tensor]:
@@ -85,17 +89,17 @@ class StepGraph:
         """Capture ``_after_physics`` on the current (Warp's) stream; on failure fall back to eager steps."""
         stream = torch.cuda.current_stream(self.env.device)
         graph = torch.cuda.CUDAGraph()
+        before = _bindings(self.env)
         try:
             with torch.cuda.graph(graph, stream=stream):
-                out = self.env._after_physics()
-                names = [k for k, v in out.items() if v.dim() == 0]
-                scalars = torch.stack([out[k].float() for k in names]) if names else None
+                out, names, scalars = _body(self.env)
         except Exception as err:  # noqa: BLE001 - any capture error means: step eagerly, and say so
             self._fail(f"capture failed: {type(err).__name__}: {err}")
             return
         self.graph, self.key = graph, key
         self.outputs = {k: v for k, v in out.items() if v.dim() > 0}
         self.scalar_names, self.scalars = names, scalars
+        self.rebound = {k: v for k, v in _bindings(self.env).items() if before.get(k) is not v}
 
     def _fail(self, why: str) -> None:
         """Give up on the graph for this env: it steps eagerly from now on."""
@@ -149,6 +153,33 @@ class StepGraph:
                 if name in _CHECKED or name.startswith("obs/"):
                     record.setdefault(name, []).append(v.detach().float().clone())
         return {k: torch.stack(v) for k, v in record.items()}
+
+
+def _body(env) -> tuple[dict[str, torch.Tensor], list[str], torch.Tensor | None]:
+    """Run ``_after_physics`` once; return its outputs, the names of its 0-d outputs and those stacked."""
+    out = env._after_physics()
+    names = [k for k, v in out.items() if v.dim() == 0]
+    return out, names, (torch.stack([out[k].float() for k in names]) if names else None)
+
+
+def _bindings(env) -> dict[tuple, torch.Tensor]:
+    """Return the env's tensor attributes and the tensors of its dict attributes, keyed (name,) or (name, key)."""
+    out = {}
+    for name, value in vars(env).items():
+        if isinstance(value, torch.Tensor):
+            out[(name,)] = value
+        elif type(value) is dict:
+            out.update({(name, k): v for k, v in value.items() if isinstance(v, torch.Tensor)})
+    return out
+
+
+def _rebind(env, bindings: dict[tuple, torch.Tensor]) -> None:
+    """Point the env's attributes (and dict entries) back at the given tensors."""
+    for key, value in bindings.items():
+        if len(key) == 1:
+            setattr(env, key[0], value)
+        else:
+            getattr(env, key[0])[key[1]] = value
 
 
 def _difference(a: torch.Tensor, b: torch.Tensor) -> float:

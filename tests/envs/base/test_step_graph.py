@@ -61,9 +61,12 @@ def _check_poisoned_step_is_unchanged(env, actions_fn) -> list[str]:
     torch.manual_seed(3)
     for k in range(3):
         env.step(actions_fn(k))
-    before = {k: v.data_ptr() for k, v in _tensors(env).items()}
+    before = _tensors(env)
     env.step(actions_fn(3))
-    rebound = [k for k, v in _tensors(env).items() if before.get(k) != v.data_ptr()]
+    after = _tensors(env)
+    # rebound: a new tensor in new memory (a new view of a kept buffer, such as base_pos of joint_q, is not)
+    kept = {after[k].untyped_storage().data_ptr() for k in after if before.get(k) is after[k]}
+    rebound = [k for k, v in after.items() if before.get(k) is not v and v.untyped_storage().data_ptr() not in kept]
     saved, rng, torch_rng = env.get_exact_state(), env.get_rng_state(), torch.get_rng_state()
     clean = _step_record(env, actions_fn(4))
     env.set_exact_state(saved)
@@ -124,20 +127,142 @@ def test_a_pushed_flat_step_reads_nothing_that_an_earlier_step_rebinds(small_env
 def test_eager_code_outside_the_step_writes_the_step_buffers_in_place(tunnel_env):
     env = tunnel_env
     env.step(torch.zeros(env.num_envs, env.num_actions))
-    before = {k: v.data_ptr() for k, v in _tensors(env).items()}
+    before = _tensors(env)
     env.step(torch.zeros(env.num_envs, env.num_actions))
-    kept = {k: p for k, p in before.items() if _tensors(env)[k].data_ptr() == p}  # not rebound by a step
+    kept = {k: t for k, t in before.items() if _tensors(env)[k] is t}  # not rebound by a step
     saved = env.get_exact_state()
     env.assign_courses(torch.tensor([1, 0, 1]), torch.zeros(3, dtype=torch.long))
     env.set_state({"levels": torch.tensor([0, 1, 1]), "cols": torch.zeros(3, dtype=torch.long)})
     env.set_exact_state(saved)
-    moved = [k for k, p in kept.items() if _tensors(env)[k].data_ptr() != p]
+    moved = [k for k, t in kept.items() if _tensors(env)[k] is not t]
     assert not moved, f"rebound outside the step (a captured graph would not see the new tensors): {moved}"
     assert env.levels.tolist() == saved["tensors"]["levels"].tolist()
 
 
 def test_the_step_graph_is_off_on_the_cpu(tunnel_env):
     assert tunnel_env.step_graph is None
+
+
+class _FakeGraph:
+    """CPU stand-in for ``torch.cuda.CUDAGraph``: a replay reruns the step and writes what it computed into the
+    tensors the capture saw (the graph's memory), which is what a real replay's kernels do."""
+
+    def __init__(self, step_graph=None):
+        self.step_graph, self.perturb = step_graph, 0.0
+
+    def replay(self):
+        from squid.envs.base import step_graph as sg_module
+
+        sg = self.step_graph
+        out, names, scalars = sg_module._body(sg.env)
+        for k, v in sg.outputs.items():
+            v.copy_(out[k] + (self.perturb if k == "rew" else 0))
+        if sg.scalars is not None:
+            sg.scalars.copy_(scalars)
+        current = sg_module._bindings(sg.env)
+        for key, t in sg.rebound.items():
+            if current[key] is not t:
+                t.copy_(current[key])
+
+
+@pytest.fixture
+def fake_cuda(monkeypatch):
+    """Let ``StepGraph`` run on the CPU with ``_FakeGraph``; returns the graphs it made."""
+    import contextlib
+
+    from squid.envs.base import step_graph as sg_module
+
+    made = []
+
+    def fake_capture(self, key, original=sg_module.StepGraph._capture):
+        original(self, key)
+        if self.graph is not None:
+            self.graph.step_graph = self
+            made.append(self.graph)
+
+    monkeypatch.setattr(torch.cuda, "CUDAGraph", _FakeGraph)
+    monkeypatch.setattr(torch.cuda, "graph", lambda graph, stream=None: contextlib.nullcontext())
+    monkeypatch.setattr(torch.cuda, "current_stream", lambda device=None: None)
+    monkeypatch.setattr(torch.cuda, "get_rng_state", lambda device=None: torch.get_rng_state())
+    monkeypatch.setattr(torch.cuda, "set_rng_state", lambda state, device=None: torch.set_rng_state(state))
+    monkeypatch.setattr(sg_module.StepGraph, "_capture", fake_capture)
+    return made
+
+
+def _rollout(env, steps: int, seed: int = 5) -> list:
+    actions = _nan_rows(env.num_envs, env.num_actions, rows=(1,))
+    torch.manual_seed(seed)
+    outs = []
+    for k in range(steps):
+        obs, rew, done, extras = env.step(actions(k))
+        outs.append({"obs": obs.clone(), "rew": rew.clone(), "done": done.clone(), "cl_point": env.cl_point.clone(),
+                     "episode": {k: v.clone() for k, v in extras["episode"].items()},
+                     "terms": {k: v.clone() for k, v in env.reward_terms.items()}})
+    return outs
+
+
+def test_step_graph_bookkeeping_replays_like_the_eager_step(tunnel_env, fake_cuda):
+    """The self-check, the copies handed out, the attributes rebound after eager calls and recapture on a new
+    key, with a stand-in graph on the CPU (the capture itself is checked on CUDA below)."""
+    from squid.envs.base.step_graph import StepGraph
+
+    env = tunnel_env
+    saved, rng = env.get_exact_state(), env.get_rng_state()
+    env.step_graph = None
+    eager = _rollout(env, 6)
+    env.set_exact_state(saved)
+    env.set_rng_state(rng)
+    env.step_graph = StepGraph(env, check_steps=3)
+    try:
+        graphed = _rollout(env, 6)
+        sg = env.step_graph
+        assert sg.active and sg.replays == 3 + 6 and len(fake_cuda) == 1  # 3 in the check, then every step
+        for a, b in zip(eager, graphed):
+            for k in ("rew", "done", "cl_point"):
+                assert torch.equal(a[k], b[k]), k
+            assert (a["obs"] == b["obs"]).all()
+            assert a["episode"].keys() == b["episode"].keys() and all(torch.equal(a["episode"][k], b["episode"][k]) for k in a["episode"])
+            assert all(torch.equal(a["terms"][k], b["terms"][k]) for k in a["terms"])
+        # handed-out outputs are copies: the next replay does not change them
+        obs, rew, _, _ = env.step(torch.zeros(env.num_envs, env.num_actions))
+        kept = rew.clone()
+        env.step(torch.ones(env.num_envs, env.num_actions))
+        assert torch.equal(rew, kept)
+        # eager code rebinds the step's derived tensors; the next replay points them at the graph's again
+        env.assign_courses(torch.tensor([1, 1, 0]), torch.zeros(3, dtype=torch.long))
+        env.step(torch.zeros(env.num_envs, env.num_actions))
+        assert env.cl_point is sg.rebound[("cl_point",)]
+        # a new key (the curriculum switch) captures again
+        env.curriculum_active = False
+        env.step(torch.zeros(env.num_envs, env.num_actions))
+        assert len(fake_cuda) == 2 and sg.key == (False,)
+    finally:
+        env.curriculum_active = True
+        env.step_graph = None
+        env.set_exact_state(saved)
+        env.set_rng_state(rng)
+
+
+def test_a_step_graph_that_disagrees_with_the_eager_step_is_dropped(tunnel_env, fake_cuda, monkeypatch):
+    from squid.envs.base.step_graph import StepGraph
+
+    env = tunnel_env
+    saved, rng = env.get_exact_state(), env.get_rng_state()
+    monkeypatch.setattr(_FakeGraph, "__init__", lambda self, step_graph=None: (setattr(self, "step_graph", step_graph), setattr(self, "perturb", 0.5))[0])
+    env.step_graph = StepGraph(env, check_steps=2)
+    try:
+        with pytest.warns(RuntimeWarning, match="rew: 0.5 off the eager step"):
+            first = _rollout(env, 3)
+        assert not env.step_graph.active and env.step_graph.graph is None
+        env.set_exact_state(saved)
+        env.set_rng_state(rng)
+        env.step_graph = None
+        again = _rollout(env, 3)
+        assert all(torch.equal(a["rew"], b["rew"]) for a, b in zip(first, again))  # the check left no trace
+    finally:
+        env.step_graph = None
+        env.set_exact_state(saved)
+        env.set_rng_state(rng)
 
 
 @pytest.mark.skipif(not torch.cuda.is_available(), reason="CUDA graphs need a GPU")
