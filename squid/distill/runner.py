@@ -16,6 +16,7 @@ from squid.distill.student import make_student
 from squid.distill.teacher_runs import TeacherSpec
 from squid.distill.teachers import MultiTeacher, build_multi_teacher
 from squid.rl.base import RunnerBase, init_distributed
+from squid.rl.episode_log import SquidLogger
 from squid.tunnels import TUNNEL_CLASSES
 
 
@@ -56,8 +57,8 @@ class DAggerRunner(RunnerBase):
         self.exact_resume = bool(getattr(cfg.runner, "exact_resume", False))
         logger_cfg = {"num_steps_per_env": int(cfg.runner.num_steps_per_env), "algorithm": {},
                       "logger": cfg.runner.logger, "run_name": cfg.runner.run_name}
-        self.logger = Logger(self.log_dir, logger_cfg, env.cfg, env.num_envs, self.world_size > 1, self.world_size,
-                             self.rank, str(self.device))
+        self.logger = SquidLogger.adopt(Logger(self.log_dir, logger_cfg, env.cfg, env.num_envs, self.world_size > 1,
+                                               self.world_size, self.rank, str(self.device)))
         self.logger.git_status_repos.append(squid.__file__)
         self._episode_length = torch.zeros(env.num_envs, device=self.device)
         self._class_episodes = torch.zeros(2, len(TUNNEL_CLASSES), device=self.device)  # length sums, counts

@@ -2,6 +2,8 @@
 
 The rollout and update of ``learning_iteration`` are rsl-rl 5.5.1's ``OnPolicyRunner.learn`` body, step for step
 (same calls in the same order, so a fixed seed gives the same run); the loop around it is ``RunnerBase.learn``.
+Two of rsl-rl's per-step host reads are moved to the end of the rollout (``squid.rl.episode_log``): the NaN
+check of the env's outputs and the logger's episode returns.
 """
 
 from __future__ import annotations
@@ -11,9 +13,9 @@ import time
 
 import torch
 from rsl_rl.runners import OnPolicyRunner
-from rsl_rl.utils import check_nan
 
 from squid.rl.base import NonFiniteLoss, RunnerBase, all_finite, init_distributed, non_finite_keys
+from squid.rl.episode_log import NanWatch, SquidLogger
 
 # what a resume loads by default; a release checkpoint (no optimizer state) turns "optimizer" off
 LOAD_ALL = {"actor": True, "critic": True, "optimizer": True, "iteration": True, "rnd": True}
@@ -31,6 +33,8 @@ class SquidOnPolicyRunner(RunnerBase, OnPolicyRunner):
         self.save_interval = int(self.cfg["save_interval"])
         self.exact_resume = bool(self.cfg.get("exact_resume", False))
         self._obs = None
+        SquidLogger.adopt(self.logger)
+        self._nan_watch = NanWatch()
 
     def _configure_multi_gpu(self) -> None:
         """Set rsl-rl's rank attributes from ``init_distributed`` (which also joins the process group)."""
@@ -65,11 +69,12 @@ class SquidOnPolicyRunner(RunnerBase, OnPolicyRunner):
                 actions = self.alg.act(obs)
                 obs, rewards, dones, extras = self.env.step(actions.to(self.env.device))
                 if self.cfg.get("check_for_nan", True):
-                    check_nan(obs, rewards, dones)
+                    self._nan_watch.add(obs, rewards, dones)
                 obs, rewards, dones = (obs.to(self.device), rewards.to(self.device), dones.to(self.device))
                 self.alg.process_env_step(obs, rewards, dones, extras)
                 intrinsic_rewards = self.alg.intrinsic_rewards if rnd else None  # only for logging
                 self.logger.process_env_step(rewards, dones, extras, intrinsic_rewards)
+            self._nan_watch.check()  # before the update: a rollout with NaN is never learned from
             stop = time.time()
             collect_time, start = stop - start, stop
             self.alg.compute_returns(obs)
