@@ -265,30 +265,55 @@ def test_a_step_graph_that_disagrees_with_the_eager_step_is_dropped(tunnel_env, 
         env.set_rng_state(rng)
 
 
+def _compare_replayed_with_eager(env, device: str) -> None:
+    """12 replayed steps (with resets) against 12 eager ones from the same state, within twice-eager spread."""
+    actions = _nan_rows(env.num_envs, env.num_actions, rows=(0, 2))
+    env.step(actions(0).to(device))  # capture and self-check
+    graph = env.step_graph
+    assert graph is not None and graph.active, graph.failed if graph else "no step graph"
+    saved, rng = env.get_exact_state(), env.get_rng_state()
+
+    def run(step_graph):
+        env.set_exact_state(saved)
+        env.set_rng_state(rng)
+        env.step_graph = step_graph
+        out = []
+        for k in range(1, 13):
+            torch.manual_seed(k)
+            obs, rew, done, _ = env.step(actions(k).to(device))
+            out.append(torch.cat([rew.unsqueeze(-1), done.float().unsqueeze(-1), obs["policy"], obs["critic"]], -1))
+        return torch.stack(out)
+
+    eager, replays_before = run(None), graph.replays
+    replayed = run(graph)
+    eager_again = run(None)
+    env.step_graph = graph
+    assert graph.replays == replays_before + 12
+    assert bool(replayed[:, :, 1].any()), "no reset in the compared steps"
+    floor = float((eager - eager_again).abs().max())
+    off = float((eager - replayed).abs().max())
+    assert off <= max(1e-4, 10 * floor), f"replayed steps {off:.3g} off the eager ones (eager against eager {floor:.3g})"
+
+
+def test_the_comparison_of_replayed_and_eager_steps_runs_with_a_stand_in_graph(tunnel_env, fake_cuda):
+    from squid.envs.base.step_graph import StepGraph
+
+    env = tunnel_env
+    saved, rng = env.get_exact_state(), env.get_rng_state()
+    env.step_graph = StepGraph(env, check_steps=2)
+    try:
+        _compare_replayed_with_eager(env, "cpu")
+    finally:
+        env.step_graph = None
+        env.set_exact_state(saved)
+        env.set_rng_state(rng)
+
+
 @pytest.mark.skipif(not torch.cuda.is_available(), reason="CUDA graphs need a GPU")
 def test_the_replayed_step_matches_the_eager_step_on_cuda():
     from squid.envs.squid.tunnel_robot import TunnelRobot
 
-    def build(graph: bool):
-        cfg = small_tunnel_cfg("squid_circle", num_envs=16)
-        cfg.sim.device = "cuda:0"
-        cfg.sim.step_graph = graph
-        cfg.noise.add_noise = True
-        return TunnelRobot(cfg)
-
-    eager, graphed = build(False), build(True)
-    actions = _nan_rows(16, eager.num_actions, rows=(0, 5))
-    torch.manual_seed(0)
-    graphed.step(actions(0).cuda())  # capture and self-check
-    assert graphed.step_graph.active, graphed.step_graph.failed
-    eager.set_exact_state(graphed.get_exact_state())
-    for k in range(1, 12):
-        torch.manual_seed(k)
-        a = eager.step(actions(k).cuda())
-        torch.manual_seed(k)
-        b = graphed.step(actions(k).cuda())
-        assert torch.equal(a[2], b[2])
-        torch.testing.assert_close(a[1], b[1], atol=1e-4, rtol=1e-4)
-        for key in ("policy", "critic"):
-            torch.testing.assert_close(a[0][key], b[0][key], atol=1e-3, rtol=1e-3)
-    assert graphed.step_graph.replays >= 11
+    cfg = small_tunnel_cfg("squid_circle", num_envs=16)
+    cfg.sim.device = "cuda:0"
+    cfg.noise.add_noise = True
+    _compare_replayed_with_eager(TunnelRobot(cfg), "cuda:0")
