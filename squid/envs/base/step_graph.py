@@ -49,7 +49,7 @@ class StepGraph:
     def for_env(cls, env) -> "StepGraph | None":
         """Return a ``StepGraph`` when ``sim.step_graph`` is on and the env runs on CUDA, else None (eager)."""
         sim = env.cfg.sim
-        if env.device.type != "cuda" or not bool(getattr(sim, "step_graph", False)):
+        if env.device.type != "cuda" or not bool(getattr(sim, "step_graph", True)):
             return None
         return cls(env, check_steps=int(getattr(sim, "step_graph_check_steps", 4)))
 
