@@ -104,11 +104,11 @@ class NanWatch:
 
     def add(self, obs, rewards: torch.Tensor, dones: torch.Tensor) -> None:
         """Remember whether any observation group, the rewards or the dones hold a NaN this step."""
-        tensors = [obs[k] for k in obs.keys()] + [rewards, dones]
-        flags = torch.stack([torch.isnan(t).any() if t.is_floating_point() else torch.zeros((), dtype=torch.bool,
-                             device=t.device) for t in tensors])
+        named = [(f"observation group '{k}'", obs[k]) for k in obs.keys()] + [("rewards", rewards), ("dones", dones)]
+        named = [(n, t) for n, t in named if t.is_floating_point()]  # integer and bool tensors hold no NaN
+        flags = torch.stack([torch.isnan(t).any() for _, t in named])
         if self.flags is None or self.flags.shape != flags.shape:
-            self.names = [f"observation group '{k}'" for k in obs.keys()] + ["rewards", "dones"]
+            self.names = [n for n, _ in named]
             self.flags = flags
         else:
             self.flags |= flags

@@ -18,10 +18,6 @@ import warnings
 
 import torch
 
-# outputs compared by the self-check: rewards, dones and every observation group
-_CHECKED = ("rew", "reset")
-
-
 class StepGraph:
     """Capture ``env._after_physics`` as a CUDA graph and replay it; hand out copies of its outputs.
 
@@ -117,10 +113,9 @@ class StepGraph:
         eager_b = self._rollout(replay=False)
         _restore(env, saved)
         self._capture(key)
-        if self.graph is None:
-            _restore(env, saved)
-            return
         _restore(env, saved)
+        if self.graph is None:
+            return
         graphed = self._rollout(replay=True)
         _restore(env, saved)
         worst = []
@@ -135,23 +130,23 @@ class StepGraph:
             print(f"[squid] step graph: {self.check_steps} replayed steps match the eager step; replaying from now on")
 
     def _rollout(self, replay: bool) -> dict[str, torch.Tensor]:
-        """Step the env ``check_steps`` times with fixed actions (one non-finite action forces a reset)."""
+        """Step the env ``check_steps`` times with fixed actions (one non-finite action forces a reset), replaying
+        this graph or eagerly; return the rewards, dones and every observation group of each step."""
         env = self.env
         n, a = env.num_envs, env.num_actions
         phase = torch.arange(n * a, device=env.device, dtype=torch.float).view(n, a) * 0.37
         record: dict[str, list[torch.Tensor]] = {}
-        for k in range(self.check_steps):
-            actions = 0.5 * torch.sin(phase + 0.7 * k)
-            if k == 1:
-                actions[0] = float("nan")  # the reset path runs inside the graph too
-            env._apply_actions(actions)
-            env.scene.step()
-            env.common_step_counter += 1
-            out = self.run() if replay else (env._after_physics(), False)
-            out = out[0] if isinstance(out, tuple) else out
-            for name, v in out.items():
-                if name in _CHECKED or name.startswith("obs/"):
+        env.step_graph = self if replay else None  # the graph is captured: prepare() leaves it as it is
+        try:
+            for k in range(self.check_steps):
+                actions = 0.5 * torch.sin(phase + 0.7 * k)
+                if k == 1:
+                    actions[0] = float("nan")  # the reset path runs inside the graph too
+                obs, rew, done, _ = env.step(actions)
+                for name, v in [("rew", rew), ("reset", done)] + [(f"obs/{g}", obs[g]) for g in obs.keys()]:
                     record.setdefault(name, []).append(v.detach().float().clone())
+        finally:
+            env.step_graph = self
         return {k: torch.stack(v) for k, v in record.items()}
 
 
