@@ -7,12 +7,8 @@ source tools/device/common.sh
 f="$OUT/graph_bench.txt"
 nvidia-smi --query-gpu=name,memory.total,driver_version --format=csv,noheader | tee "$f"
 timeout ${TEST_TIMEOUT:-150} python3 -m pytest -q -x tests/envs/base/test_step_graph.py 2>&1 | tail -4 | tee -a "$f"
-for row in ${ROWS:-squid_circle:False squid_circle:True go2_flat:False go2_flat:True}; do
-  task=${row%%:*}; graph=${row##*:}
-  echo "== $task sim.step_graph=$graph" | tee -a "$f"
-  timeout ${ROW_TIMEOUT:-100} python3 benchmarks/env_throughput.py --task $task --num_envs ${ENVS:-4096} --device cuda:0 \
-    --steps 30 --ppo_iterations 1 sim.step_graph=$graph 2>&1 | grep -E '^\||on NVIDIA|step graph|step_graph|Error|Traceback' \
-    | grep -v '^Module' | tee -a "$f"
-done
+rows=()
+for row in ${ROWS:-squid_circle:False squid_circle:True go2_flat:False go2_flat:True}; do rows+=("${row%%:*} sim.step_graph=${row##*:}"); done
+bench_rows "$f" "step graph|step_graph" "${rows[@]}"
 save_kernel_cache
 ls -la "$OUT"

@@ -4,13 +4,10 @@
 # Writes $OUT/window_bench.txt and $OUT/profile.txt.   Usage: bash tools/device/window_bench.sh
 set -u
 source tools/device/common.sh
-nvidia-smi --query-gpu=name,memory.total,driver_version --format=csv,noheader | tee "$OUT/window_bench.txt"
-for row in "squid_triangle 256" "squid_triangle 0" "squid_circle 256" "squid_circle 0"; do
-  set -- $row
-  echo "== $1 tunnel.window_size=$2" | tee -a "$OUT/window_bench.txt"
-  timeout ${ROW_TIMEOUT:-90} python3 benchmarks/env_throughput.py --task $1 --num_envs ${ENVS:-4096} --device ${DEVICE:-cuda:0} \
-    --steps 30 --ppo_iterations 1 tunnel.window_size=$2 2>&1 | grep -E '^\||on NVIDIA|window|Error|Traceback' | grep -v '^Module' | tee -a "$OUT/window_bench.txt"
-done
+f="$OUT/window_bench.txt"
+nvidia-smi --query-gpu=name,memory.total,driver_version --format=csv,noheader | tee "$f"
+ROW_TIMEOUT=${ROW_TIMEOUT:-90} bench_rows "$f" "window" "squid_triangle tunnel.window_size=256" \
+  "squid_triangle tunnel.window_size=0" "squid_circle tunnel.window_size=256" "squid_circle tunnel.window_size=0"
 [ "${PROFILE:-1}" = 1 ] && timeout ${PROFILE_TIMEOUT:-90} python3 benchmarks/profile_step.py --task squid_circle \
   --num_envs 4096 --device cuda:0 --rows 40 > "$OUT/profile.txt" 2>&1
 [ -f "$OUT/profile.txt" ] && sed -n "/ envs on /,\$p" "$OUT/profile.txt" | head -30 | cut -c1-170
