@@ -41,14 +41,11 @@ def collider_reach(scene, radii: np.ndarray) -> np.ndarray:
 
 def task_rows(tasks: list[str]) -> None:
     """Print the auto window size of each task's default grid."""
-    from squid.envs import task_registry
-    from squid.envs.squid.tunnel_terrain import TunnelTerrain
+    from squid.envs.squid.tunnel_terrain import auto_window_terrain
 
     print("| task | grid | most panels in reach of a probe | window boxes (window_size=0) |\n|---|---|---:|---:|")
     for task in tasks:
-        cfg, _ = task_registry.get_cfgs(task)
-        cfg.tunnel.window_size = 0
-        t = TunnelTerrain(cfg.tunnel, torch.device("cpu"))
+        t = auto_window_terrain(task)
         print(f"| {task} | {t.num_rows} x {t.num_cols} | {t.window_most} | {t.window_size} |", flush=True)
 
 

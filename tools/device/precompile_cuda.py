@@ -26,14 +26,9 @@ TASKS = [("squid_circle", {}), ("squid_triangle", {}), ("squid_half_circle", {})
 def full_grid_window_size(task: str) -> int:
     """Return the window size ``tunnel.window_size=0`` picks for the task's default grid (the GPU runs'), so
     that the tiny CPU model has the same geoms per world and its size-specialised modules hash alike."""
-    import torch
+    from squid.envs.squid.tunnel_terrain import auto_window_terrain
 
-    from squid.envs import task_registry
-    from squid.envs.squid.tunnel_terrain import TunnelTerrain
-
-    cfg, _ = task_registry.get_cfgs(task)
-    cfg.tunnel.window_size = 0
-    return TunnelTerrain(cfg.tunnel, torch.device("cpu")).window_size
+    return auto_window_terrain(task).window_size
 
 
 def build_envs() -> None:

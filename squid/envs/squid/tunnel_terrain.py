@@ -334,3 +334,13 @@ class TunnelTerrain:
     def class_names(self) -> tuple[str, ...]:
         """Return the tunnel class names indexed by ``class_index``."""
         return TUNNEL_CLASSES
+
+
+def auto_window_terrain(task: str) -> TunnelTerrain:
+    """Build (on the CPU) the terrain of a registered tunnel task's default grid with the window sized from the
+    courses (``tunnel.window_size = 0``), as a GPU run of that task builds it."""
+    from squid.envs import task_registry  # here: the registry imports the tasks, which import this module
+
+    cfg, _ = task_registry.get_cfgs(task)
+    cfg.tunnel.window_size = 0
+    return TunnelTerrain(cfg.tunnel, torch.device("cpu"))
