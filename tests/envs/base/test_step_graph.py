@@ -139,6 +139,57 @@ def test_eager_code_outside_the_step_writes_the_step_buffers_in_place(tunnel_env
     assert env.levels.tolist() == saved["tensors"]["levels"].tolist()
 
 
+# ops that make the host wait for the device (a value read back, a data-dependent shape) or copy host data to it:
+# inside a CUDA graph capture they raise, and the env would step eagerly (docs/DESIGN.md "Step graph")
+_HOST_WAITS = {"_local_scalar_dense", "is_nonzero", "nonzero", "nonzero_static", "argwhere", "masked_select",
+               "masked_scatter", "unique", "_unique", "_unique2", "unique_dim", "unique_consecutive",
+               "repeat_interleave", "lift_fresh"}
+
+
+def _host_waits_in_after_physics(env, monkeypatch, actions_fn, steps: int = 8) -> dict[str, int]:
+    """Step the env; return the host-waiting ops ``_after_physics`` dispatched, by op and squid source line."""
+    import collections
+    import traceback
+
+    from torch.utils._python_dispatch import TorchDispatchMode
+
+    found: collections.Counter = collections.Counter()
+
+    class Probe(TorchDispatchMode):
+        def __torch_dispatch__(self, func, types, args=(), kwargs=None):
+            name = func.__name__.split(".")[0]
+            bool_index = name in ("index", "index_put", "index_put_", "_index_put_impl_") and any(
+                isinstance(i, torch.Tensor) and i.dtype == torch.bool for i in (args[1] or []))
+            if name in _HOST_WAITS or bool_index:
+                frames = [f for f in traceback.extract_stack() if "/squid/" in f.filename]
+                found[f"{name} at {frames[-1].filename.split('/squid/')[-1]}:{frames[-1].lineno}" if frames else name] += 1
+            return func(*args, **(kwargs or {}))
+
+    after_physics = env._after_physics
+
+    def probed():
+        with Probe():
+            return after_physics()
+
+    monkeypatch.setattr(env, "_after_physics", probed)
+    for k in range(steps):
+        env.step(actions_fn(k))
+    return dict(found)
+
+
+def test_the_step_logic_never_waits_for_the_device(tunnel_env, small_env_cfg, monkeypatch):
+    """What the graph captures must not read values back or copy host data in (a NaN action forces a reset)."""
+    from squid.envs.base.legged_robot import LeggedRobot
+
+    env = tunnel_env
+    assert not _host_waits_in_after_physics(env, monkeypatch, _nan_rows(env.num_envs, env.num_actions))
+    cfg = small_env_cfg(3)
+    cfg.domain_rand.push_robots = True
+    flat = LeggedRobot(cfg)
+    flat.push_interval = 2
+    assert not _host_waits_in_after_physics(flat, monkeypatch, _nan_rows(flat.num_envs, flat.num_actions, rows=(1,)))
+
+
 def test_the_step_graph_is_off_on_the_cpu(tunnel_env):
     assert tunnel_env.step_graph is None
 
