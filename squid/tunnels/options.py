@@ -18,7 +18,12 @@ class CourseOptions:
 
     block_length: float = 1.0  # the paper's real testbed uses 1 m segments
     passage_length: float = 0.4
-    passage_segments: int = 2
+    passage_segments: int = 2  # the fewest; a twisting or tapering passage gets more (passage_max_skew)
+    # [m] passages and lead-ins/outs are cut into as many segments (up to passage_segments_max) as keep every
+    # wall quad this close to a parallelogram (pieces.quad_skew): the collision box of a twisted or tapered
+    # quad misses its surface or overhangs its edges by about the skew, and an overhang is a lip in the pathway
+    passage_max_skew: float = 0.06
+    passage_segments_max: int = 16
     entry_length: float = 0.5
     lead_length: float = 0.4
     slope_max_deg: float = 8.0  # |pitch| of a block
@@ -35,6 +40,7 @@ class CourseOptions:
     def check(self) -> "CourseOptions":
         """Return self, or raise ValueError naming the first field outside its allowed range."""
         limits = {"block_length": (0.1, 10.0), "passage_length": (0.05, 10.0), "passage_segments": (1, 32),
+                  "passage_max_skew": (1e-4, 1.0), "passage_segments_max": (1, 64),
                   "entry_length": (0.05, 10.0), "lead_length": (0.05, 10.0), "slope_max_deg": (0.0, 30.0),
                   "turn_max_deg": (0.0, 90.0), "wall_thickness": (0.001, 1.0), "base_angles": (0, 360),
                   "triangle_edge_per_l": (0.5, 2.0)}

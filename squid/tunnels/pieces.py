@@ -66,6 +66,14 @@ def _quad_geometry(rings):
     return a, b, a2, b2, outward
 
 
+def quad_skew(rings: np.ndarray) -> np.ndarray:
+    """Return how far (m) each quad of the tube through rings (M, K, 3) is from a parallelogram, (M - 1, K):
+    the difference of its two sweep edges, ``|(b2 - b) - (a2 - a)|``. Out of the quad's plane it is the twist,
+    in the plane the taper; a box behind the quad misses it, or overhangs its edges, by about this much."""
+    a, b, a2, b2, _ = _quad_geometry(rings)
+    return np.linalg.norm((b2 - b) - (a2 - a), axis=-1)
+
+
 def build_pieces(rings: np.ndarray, thickness: float = WALL_THICKNESS, tol: float = 1e-7) -> list[ConvexPiece]:
     """Build convex wall panels (m) behind the tube through rings (M, K, 3).
 

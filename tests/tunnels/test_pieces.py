@@ -50,3 +50,36 @@ def test_pieces_reproduce_the_inner_surface(courses, cls):
     # Just outside the pathway is wall (some piece); just inside is free (no piece).
     assert _inside_any(course.pieces, points - EPS * inward).all()
     assert not _inside_any(course.pieces, points + EPS * inward).any()
+
+
+def test_quad_skew_is_how_far_a_quad_is_from_a_parallelogram():
+    """A unit square tube: flat quads have skew 0; moving one corner of the second ring by h (off its quad's
+    plane, or along it) gives that quad, and the neighbour sharing the corner, skew h."""
+    from squid.tunnels.pieces import quad_skew
+
+    h = 0.03
+    ring0 = np.array([[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [1.0, 1.0, 0.0], [0.0, 1.0, 0.0]])
+    ring1 = ring0 + [0.0, 0.0, 1.0]
+    assert np.allclose(quad_skew(np.stack([ring0, ring1])), 0.0)
+    ring1[0, 1] += h  # a2 of quad 0 (twist: off the y = 0 plane), b2 of quad 3 (taper: within x = 0)
+    skew = quad_skew(np.stack([ring0, ring1]))
+    assert skew[0, 0] == pytest.approx(h, rel=1e-6) and skew[0, 3] == pytest.approx(h, rel=1e-6)
+    assert np.allclose(skew[0, 1:3], 0.0)
+
+
+def test_twisting_passages_get_segments_until_their_quads_are_near_parallelograms():
+    """Blocks of unlike rotation: the passages between them are cut finer, to about the skew limit; a circle
+    course of two radii keeps the fewest segments."""
+    from squid.tunnels import CourseOptions, make_course
+    from squid.tunnels.pieces import quad_skew
+
+    params = [{"edge": 0.8, "rotation_deg": 0.0}, {"edge": 0.8, "rotation_deg": 60.0}]
+    coarse = make_course("triangle", block_params=params, options=CourseOptions(passage_max_skew=1.0))
+    fine = make_course("triangle", block_params=params, options=CourseOptions(passage_max_skew=0.02))
+    assert quad_skew(coarse.rings).max() > 0.05  # the 2-segment passage is far from flat
+    assert quad_skew(fine.rings).max() <= 0.02 * 1.25  # the count grows by the skew's ratio: about the limit
+    assert len(fine.rings) > len(coarse.rings)
+    assert [b["s_start"] for b in fine.params] == [b["s_start"] for b in coarse.params]  # same course layout
+    circle = [{"radius": 0.24}, {"radius": 0.2}]
+    loose = make_course("circle", block_params=circle, options=CourseOptions(passage_max_skew=1.0))
+    assert len(make_course("circle", block_params=circle).rings) == len(loose.rings)

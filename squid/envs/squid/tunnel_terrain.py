@@ -38,6 +38,47 @@ def oriented_boxes(vertices: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.nda
     return centers, _quat_xyzw(rot), half
 
 
+def panel_boxes(vertices: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Return (centers (P, 3), quats xyzw (P, 4), half extents (P, 3)) of boxes behind wall panels (P, 8, 3).
+
+    A panel is its inner quad (the first four vertices, on the pathway's surface) and that quad pushed out by
+    the wall thickness. The box takes the panel's own frame (outward normal, the quad edge that gives the
+    tightest rectangle) and puts its inner face at the quad's outermost corner, so a twisted quad leaves a
+    shallow dent in the wall rather than a lip in the pathway. A box fitted to all eight points
+    (``oriented_boxes``) reached up to 6 cm into the pathway of twisting triangle passages
+    (tests/envs/squid/test_collision_boxes.py measures it against the ray-cast mesh).
+    """
+    inner, outer = vertices[:, :4], vertices[:, 4:]
+    push = (outer - inner).mean(axis=1)
+    thickness = np.linalg.norm(push, axis=1)
+    n = push / thickness[:, None]
+    best_area, rot, lo, hi = None, None, None, None
+    for k in range(4):  # in-plane axes along one of the quad's edges: the tightest rectangle (a sliver
+        e1 = inner[:, (k + 1) % 4] - inner[:, k]  # swept along a diagonal is tight only along its own edges)
+        e1 = e1 - np.einsum("pi,pi->p", e1, n)[:, None] * n
+        e1 /= np.maximum(np.linalg.norm(e1, axis=1, keepdims=True), 1e-12)
+        r = np.stack([e1, np.cross(n, e1), n], axis=2)  # columns = box axes, right-handed
+        local = np.einsum("pvi,pij->pvj", inner, r)
+        l, h = local.min(axis=1), local.max(axis=1)
+        area = np.prod(h[:, :2] - l[:, :2], axis=1)
+        if best_area is None:
+            best_area, rot, lo, hi = area, r, l, h
+        else:
+            better = area < best_area
+            best_area = np.where(better, area, best_area)
+            rot, lo, hi = (np.where(better[:, None, None], r, rot), np.where(better[:, None], l, lo),
+                           np.where(better[:, None], h, hi))
+    # in the plane, from midway between the two lowest corners to midway between the two highest: a tapered
+    # quad's covering rectangle overhangs its short edge, which at a convex corner (a gap shelf's edge) stands
+    # up in the pathway; midway the box overhangs and falls short by half the taper each
+    mid = np.sort(np.einsum("pvi,pij->pvj", inner, rot), axis=1)
+    lo[:, :2], hi[:, :2] = 0.5 * (mid[:, 0, :2] + mid[:, 1, :2]), 0.5 * (mid[:, 2, :2] + mid[:, 3, :2])
+    lo[:, 2] = hi[:, 2]  # inner face at the outermost inner corner
+    hi[:, 2] = lo[:, 2] + thickness
+    centers = np.einsum("pij,pj->pi", rot, 0.5 * (lo + hi))
+    return centers, _quat_xyzw(rot), np.maximum(0.5 * (hi - lo), 1e-4)
+
+
 def _quat_xyzw(rot: np.ndarray) -> np.ndarray:
     """Convert proper rotation matrices (P, 3, 3) to unit xyzw quaternions (P, 4) (Shepperd's method)."""
     m = rot
@@ -295,7 +336,7 @@ class TunnelTerrain:
     @staticmethod
     def _course_boxes(course, origin) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Return one placed course's pieces as boxes (centers, xyzw quats, half extents): exact for flat
-        panels, a fitted oriented box for the others."""
+        rectangles, ``panel_boxes`` for the other wall panels."""
         offset = np.asarray(origin, dtype=float) - np.asarray(course.entry, dtype=float)
         centers, quats, halves, hulls = [], [], [], []
         for piece in course.pieces:
@@ -308,8 +349,8 @@ class TunnelTerrain:
         by_size: dict[int, list] = {}
         for h in hulls:
             by_size.setdefault(len(h), []).append(h)
-        for group in by_size.values():
-            c, q, h = oriented_boxes(np.stack(group))
+        for size, group in by_size.items():  # wall panels (8 corners) in their own frame; anything else fitted
+            c, q, h = (panel_boxes if size == 8 else oriented_boxes)(np.stack(group))
             centers.extend(c), quats.extend(q), halves.extend(h)
         return np.asarray(centers).reshape(-1, 3), np.asarray(quats).reshape(-1, 4), np.asarray(halves).reshape(-1, 3)
 
