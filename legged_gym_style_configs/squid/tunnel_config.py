@@ -29,7 +29,7 @@ class TunnelRobotCfg(Go2FlatCfg):
         # the whole grid shared by every world (exact, slower with grid size): "boxes" (panels as boxes, curved
         # ones fitted), "pieces" (boxes + exact hulls), "mesh" (the inner triangle mesh); docs/PERFORMANCE.md
         # window boxes per world ("window"); 0: sized from the courses at build, 1.3 x the most panels within
-        # window_radius of any probe base position + 8 (default grids: triangle 96, gap 128, half-circle 192, circle
+        # window_radius of any probe base position + 8 (default grids: triangle 192, gap 208, half-circle 192, circle
         # 240; a window that proves too small stops the run with the size it needed)
         window_size = 0
         window_radius = 0.65  # [m] panels whose box lies this close to the base are in the window: in the

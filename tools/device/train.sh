@@ -17,7 +17,7 @@ for tn in $tasks; do
   # squid_experts (every expert in one process) resumes each class's latest run itself
   [ "$task" = squid_experts ] && [ "${RESUME:-0}" = 1 ] && flags="--resume"
   # tunnel tasks: TUNNEL_FLAGS on top of a resumed run's saved config (its window of 256 boxes before 2026-12-17;
-  # 0 sizes the window from the courses: triangle 96, gap 128, half-circle 192, circle 240)
+  # 0 sizes the window from the courses: triangle 192, gap 208, half-circle 192, circle 240 since the walls of 2026-12-17)
   case $task in squid_*) flags="$flags ${TUNNEL_FLAGS-env.tunnel.window_size=0}";; esac
   # the hard limit (default: budget + 200 s, at most 570 s) keeps the call inside the 600 s a call may run when a
   # cold build runs long; a checkpoint every 50 iterations means a killed run still brings something back
