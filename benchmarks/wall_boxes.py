@@ -4,8 +4,8 @@ the pathway (a lip the robot can catch on) and how far the wall surface lies in 
     python benchmarks/wall_boxes.py --classes triangle gap half_circle circle
     python benchmarks/wall_boxes.py --classes triangle --max_skew 1.0 --fit all_corners   # the boxes before 2026-12-17
 
-Reference: the course's trimesh surface. A point is in the pathway when a vertical ray from it crosses the surface
-an odd number of times; its depth is trimesh's distance to the surface. Boxes are sampled uniformly inside.
+Reference: the course's trimesh surface (``squid.tunnels.pathway``: vertical-ray parity, trimesh's distance).
+Boxes are sampled uniformly inside.
 """
 
 import argparse
@@ -25,6 +25,7 @@ def course_rows(cls: str, rows: int, cols: int, max_skew: float, fit: str, per_b
     import squid.envs.squid.tunnel_terrain as tt
     from squid.tunnels import CourseOptions
     from squid.tunnels.grid import make_grid
+    from squid.tunnels.pathway import box_points, depth_in_pathway
 
     if fit == "all_corners":
         tt.panel_boxes = tt.oriented_boxes  # the fit of before: a box around all eight panel corners
@@ -33,18 +34,12 @@ def course_rows(cls: str, rows: int, cols: int, max_skew: float, fit: str, per_b
     rng = np.random.default_rng(0)
     for i, j, course, _ in grid.placed():
         c, q, h = tt.TunnelTerrain._course_boxes(course, course.entry)
-        rot = Rotation.from_quat(q).as_matrix()
-        u = rng.uniform(-1.0, 1.0, size=(len(c), per_box, 3))
-        pts = (c[:, None] + np.einsum("bij,bkj->bki", rot, u * h[:, None])).reshape(-1, 3)
+        pts = box_points(c, q, h, per_box, rng)
         mesh = course.mesh
-        _, ray, _ = mesh.ray.intersects_location(pts, np.tile([0.0, 0.0, 1.0], (len(pts), 1)), multiple_hits=True)
-        inside = np.bincount(ray, minlength=len(pts)) % 2 == 1
-        depth = np.zeros(len(pts))
-        if inside.any():
-            depth[inside] = np.abs(trimesh.proximity.ProximityQuery(mesh).signed_distance(pts[inside]))
+        depth = depth_in_pathway(mesh, pts)
         per = depth.reshape(len(c), -1).max(axis=1)
         surf, _ = trimesh.sample.sample_surface(mesh, 20000, seed=1)
-        local = np.einsum("bji,bkj->bki", rot, surf[None] - c[:, None])
+        local = np.einsum("bji,bkj->bki", Rotation.from_quat(q).as_matrix(), surf[None] - c[:, None])
         dent = np.linalg.norm(np.maximum(np.abs(local) - h[:, None], 0.0), axis=2).min(axis=0)
         k = int(np.argmax(depth))
         print(f"| {cls} | {i} | {j} | {len(c)} | {depth.max() * 100:.1f} (x = {pts[k, 0]:.2f} m) | {int((per > 0.01).sum())} "

@@ -268,10 +268,11 @@ def _assemble(tunnel_class, profiles, pitches, turns, opt, seed, band, difficult
     radii = np.array([p.radial(angles) for p in profiles])  # (n, K)
     block_d = np.array([dif.difficulty_of(p) for p in profiles])
     sections = _sections(profiles, pitches, turns, opt, joined, approach=bool(o))
-    rings_of = _RingBuilder(centers, radii, directions)
-    rings, (s, blend, k0s, k1s, sec_ids, kinds, starts, centerline) = rings_of(sections)
-    sections = _untwisted(sections, rings, sec_ids, opt)
-    rings, (s, blend, k0s, k1s, sec_ids, kinds, starts, centerline) = rings_of(sections)
+    swept = _sweep(sections, centers, radii, directions)
+    cut = _cut_by_skew(sections, swept[0], swept[1][4], opt)
+    if cut != sections:  # sweep again only where a passage got more segments
+        sections, swept = cut, _sweep(cut, centers, radii, directions)
+    rings, (s, blend, k0s, k1s, sec_ids, kinds, starts, centerline) = swept
     _check_rings_advance(rings, centerline, opt)
     i_down, i_up = int(np.argmin(np.abs(angles + math.pi / 2))), int(np.argmin(np.abs(angles - math.pi / 2)))
     is_block = np.array([kinds[i] == "block" for i in sec_ids])
@@ -296,47 +297,43 @@ def _assemble(tunnel_class, profiles, pitches, turns, opt, seed, band, difficult
     )
 
 
-class _RingBuilder:
-    """Sweep the blended cross-sections along the course's sections: rings (M, K, 3) and their bookkeeping."""
-
-    def __init__(self, centers, radii, directions):
-        self.centers, self.radii, self.directions = centers, radii, directions
-
-    def __call__(self, sections):
-        # the first ring of every section is the last ring of the one before
-        s_list, blend, k0s, k1s, kinds, sec_ids = [0.0], [0.0], [0], [0], [], [0]
-        s0 = 0.0
-        for sid, (kind, length, segs, _, _, _, k0, k1) in enumerate(sections):
-            for f in np.linspace(0.0, 1.0, segs + 1)[1:]:
-                s_list.append(s0 + f * length)
-                blend.append(f)
-                k0s.append(k0)
-                k1s.append(k1)
-                sec_ids.append(sid)
-            kinds.append(kind)
-            s0 += length
-        s = np.array(s_list)
-        blend, k0s, k1s, sec_ids = np.array(blend), np.array(k0s), np.array(k1s), np.array(sec_ids)
-        starts = np.cumsum([0.0] + [sec[1] for sec in sections])
-        pitch_fn, yaw_fn = _angle_functions(sections, starts)
-        centerline = integrate_centerline(s, pitch_fn, yaw_fn)
-        w = blend[:, None]
-        uv_center = (1 - w) * self.centers[k0s] + w * self.centers[k1s]
-        uv_radius = (1 - w) * self.radii[k0s] + w * self.radii[k1s]
-        uv = uv_center[:, None, :] + uv_radius[..., None] * self.directions[None]
-        rings = ring_vertices(centerline.points, centerline.lateral, centerline.up, uv)
-        return rings, (s, blend, k0s, k1s, sec_ids, kinds, starts, centerline)
+def _sweep(sections, centers, radii, directions):
+    """Sweep the blended cross-sections along the course's sections; return the rings (M, K, 3) and their
+    bookkeeping (s, blend, k0s, k1s, sec_ids, kinds, starts, centerline)."""
+    # the first ring of every section is the last ring of the one before
+    s_list, blend, k0s, k1s, kinds, sec_ids = [0.0], [0.0], [0], [0], [], [0]
+    s0 = 0.0
+    for sid, (kind, length, segs, _, _, _, k0, k1) in enumerate(sections):
+        for f in np.linspace(0.0, 1.0, segs + 1)[1:]:
+            s_list.append(s0 + f * length)
+            blend.append(f)
+            k0s.append(k0)
+            k1s.append(k1)
+            sec_ids.append(sid)
+        kinds.append(kind)
+        s0 += length
+    s = np.array(s_list)
+    blend, k0s, k1s, sec_ids = np.array(blend), np.array(k0s), np.array(k1s), np.array(sec_ids)
+    starts = np.cumsum([0.0] + [sec[1] for sec in sections])
+    pitch_fn, yaw_fn = _angle_functions(sections, starts)
+    centerline = integrate_centerline(s, pitch_fn, yaw_fn)
+    w = blend[:, None]
+    uv_center = (1 - w) * centers[k0s] + w * centers[k1s]
+    uv_radius = (1 - w) * radii[k0s] + w * radii[k1s]
+    uv = uv_center[:, None, :] + uv_radius[..., None] * directions[None]
+    rings = ring_vertices(centerline.points, centerline.lateral, centerline.up, uv)
+    return rings, (s, blend, k0s, k1s, sec_ids, kinds, starts, centerline)
 
 
-def _untwisted(sections, rings, sec_ids, opt):
+def _cut_by_skew(sections, rings, sec_ids, opt):
     """Return ``sections`` with more segments where a blending section's wall quads are further than
     ``opt.passage_max_skew`` from parallelograms (twisted or tapered). The skew scales with a segment's share
     of the blend, so the count grows by the skew's ratio to the limit (at most ``opt.passage_segments_max``).
     Blocks are prisms: their quads are rectangles."""
-    twist = quad_skew(rings).max(axis=1)  # per ring interval j -> j + 1, which belongs to section sec_ids[j + 1]
+    skew = quad_skew(rings).max(axis=1)  # per ring interval j -> j + 1, which belongs to section sec_ids[j + 1]
     out = []
     for sid, sec in enumerate(sections):
-        worst = float(twist[sec_ids[1:] == sid].max(initial=0.0))
+        worst = float(skew[sec_ids[1:] == sid].max(initial=0.0))
         segs = sec[2]
         if sec[0] in ("lead_in", "passage", "lead_out") and worst > opt.passage_max_skew:
             segs = min(max(segs, math.ceil(segs * worst / opt.passage_max_skew)), max(opt.passage_segments_max, segs))

@@ -45,35 +45,34 @@ def panel_boxes(vertices: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarra
     the wall thickness. The box takes the panel's own frame (outward normal, the quad edge that gives the
     tightest rectangle) and puts its inner face at the quad's outermost corner, so a twisted quad leaves a
     shallow dent in the wall rather than a lip in the pathway. A box fitted to all eight points
-    (``oriented_boxes``) reached up to 6 cm into the pathway of twisting triangle passages
-    (tests/envs/squid/test_collision_boxes.py measures it against the ray-cast mesh).
+    (``oriented_boxes``) reached up to 7.7 cm into the pathway of twisting triangle passages (0.1 m walls;
+    benchmarks/wall_boxes.py and tests/envs/squid/test_collision_boxes.py measure it against the ray-cast mesh).
     """
     inner, outer = vertices[:, :4], vertices[:, 4:]
     push = (outer - inner).mean(axis=1)
     thickness = np.linalg.norm(push, axis=1)
     n = push / thickness[:, None]
-    best_area, rot, lo, hi = None, None, None, None
+    best_area, rot, local = None, None, None
     for k in range(4):  # in-plane axes along one of the quad's edges: the tightest rectangle (a sliver
         e1 = inner[:, (k + 1) % 4] - inner[:, k]  # swept along a diagonal is tight only along its own edges)
         e1 = e1 - np.einsum("pi,pi->p", e1, n)[:, None] * n
         e1 /= np.maximum(np.linalg.norm(e1, axis=1, keepdims=True), 1e-12)
         r = np.stack([e1, np.cross(n, e1), n], axis=2)  # columns = box axes, right-handed
-        local = np.einsum("pvi,pij->pvj", inner, r)
-        l, h = local.min(axis=1), local.max(axis=1)
-        area = np.prod(h[:, :2] - l[:, :2], axis=1)
+        loc = np.einsum("pvi,pij->pvj", inner, r)
+        area = np.prod(loc[:, :, :2].max(axis=1) - loc[:, :, :2].min(axis=1), axis=1)
         if best_area is None:
-            best_area, rot, lo, hi = area, r, l, h
+            best_area, rot, local = area, r, loc
         else:
             better = area < best_area
             best_area = np.where(better, area, best_area)
-            rot, lo, hi = (np.where(better[:, None, None], r, rot), np.where(better[:, None], l, lo),
-                           np.where(better[:, None], h, hi))
+            rot, local = np.where(better[:, None, None], r, rot), np.where(better[:, None, None], loc, local)
     # in the plane, from midway between the two lowest corners to midway between the two highest: a tapered
     # quad's covering rectangle overhangs its short edge, which at a convex corner (a gap shelf's edge) stands
     # up in the pathway; midway the box overhangs and falls short by half the taper each
-    mid = np.sort(np.einsum("pvi,pij->pvj", inner, rot), axis=1)
+    mid = np.sort(local, axis=1)
+    lo, hi = np.empty((len(vertices), 3)), np.empty((len(vertices), 3))
     lo[:, :2], hi[:, :2] = 0.5 * (mid[:, 0, :2] + mid[:, 1, :2]), 0.5 * (mid[:, 2, :2] + mid[:, 3, :2])
-    lo[:, 2] = hi[:, 2]  # inner face at the outermost inner corner
+    lo[:, 2] = local[:, :, 2].max(axis=1)  # inner face at the outermost inner corner
     hi[:, 2] = lo[:, 2] + thickness
     centers = np.einsum("pij,pj->pi", rot, 0.5 * (lo + hi))
     return centers, _quat_xyzw(rot), np.maximum(0.5 * (hi - lo), 1e-4)

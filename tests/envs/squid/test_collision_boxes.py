@@ -1,33 +1,18 @@
 """The collision boxes of the tunnel walls stay out of the pathway that the ray-cast mesh shows.
 
-Reference: the course's trimesh surface. A point is in the pathway when a vertical ray from it crosses the
-surface an odd number of times (the tube's cross-section is closed); its depth there is trimesh's distance
-to the surface. Before 2026-12-17 the boxes of twisted passage panels, fitted to all eight panel corners,
-reached up to 6 cm into the pathway of triangle passages, where the triangle experts stalled.
+Reference: the course's trimesh surface (``squid.tunnels.pathway``: a point is in the pathway when a vertical ray
+from it crosses the surface an odd number of times; its depth is trimesh's distance to the surface). Before
+2026-12-17 the boxes of twisted passage panels, fitted to all eight panel corners, reached up to 7.7 cm into the
+pathway of triangle passages, where the triangle experts stalled.
 """
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
-import trimesh
 from scipy.spatial.transform import Rotation
 
-
-def _box_points(centers, quats, halves, per_box: int, seed: int = 0) -> np.ndarray:
-    u = np.random.default_rng(seed).uniform(-1.0, 1.0, size=(len(centers), per_box, 3))
-    rot = Rotation.from_quat(quats).as_matrix()
-    return (centers[:, None] + np.einsum("bij,bkj->bki", rot, u * halves[:, None])).reshape(-1, 3)
-
-
-def _depth_in_pathway(mesh: trimesh.Trimesh, points: np.ndarray) -> np.ndarray:
-    """Return each point's depth inside the pathway (m), 0 for points in the wall or outside."""
-    _, ray, _ = mesh.ray.intersects_location(points, np.tile([0.0, 0.0, 1.0], (len(points), 1)), multiple_hits=True)
-    inside = np.bincount(ray, minlength=len(points)) % 2 == 1
-    depth = np.zeros(len(points))
-    if inside.any():
-        depth[inside] = np.abs(trimesh.proximity.ProximityQuery(mesh).signed_distance(points[inside]))
-    return depth
+from squid.tunnels.pathway import box_points, depth_in_pathway
 
 
 def test_a_panel_box_lies_behind_its_twisted_quad():
@@ -60,5 +45,5 @@ def test_wall_boxes_stay_out_of_the_pathway(tunnel_class):
     kw = {"block_params": params} if params else {"band": "medium", "seed": 0}
     course = make_course(tunnel_class, options=CourseOptions(wall_thickness=0.1), **kw)
     c, q, h = TunnelTerrain._course_boxes(course, course.entry)
-    depth = _depth_in_pathway(course.mesh, _box_points(c, q, h, per_box=300))
+    depth = depth_in_pathway(course.mesh, box_points(c, q, h, 300, np.random.default_rng(0)))
     assert depth.max() < 0.015, f"a wall box reaches {depth.max() * 100:.1f} cm into the pathway"
