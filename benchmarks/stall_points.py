@@ -37,7 +37,6 @@ def main() -> None:
     run = load_policy_run(a.run)
     cfg, tc = task_registry.get_cfgs(run.task)
     cfg.env.num_envs, cfg.sim.device = a.num_envs, a.device
-    cfg.tunnel.window_size = 0
     env, _, _ = make_env(run.task, env_cfg=cfg, train_cfg=tc)
     actor = make_kind(run).build(env)
     n = a.num_envs

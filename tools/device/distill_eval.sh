@@ -5,7 +5,8 @@
 # Brings back the student's checkpoint and one tarball of results, configs, events and logs.
 # EXPERTS=0 skips the experts' and HP's evaluation, STUDENT=0 the student's; DISTILL_LIMIT (default budget +
 # 200 s, at most 560 s) stops a distillation whose env build runs long, with a checkpoint every 25 iterations.
-# DISTILL_FLAGS: more distill.py arguments (a resume keeps the resumed run's configs: overrides go here).
+# DISTILL_FLAGS: more distill.py arguments (a resume keeps the resumed run's configs: overrides go here);
+# STEP_GRAPH=False steps the distillation's env eagerly (as train.sh does for the trainings).
 set -u
 source tools/device/common.sh
 budget=${1:-240}  # 0: evaluate only
@@ -17,7 +18,7 @@ resume=""  # RESUME=1 continues the newest student run (its teachers come from i
 [ "${RESUME:-0}" = 1 ] && [ -n "$(latest_run squid_student)" ] && resume="--resume --load_run $(basename $(latest_run squid_student))"
 limit=${DISTILL_LIMIT:-$(( budget + 200 < 560 ? budget + 200 : 560 ))}
 [ "$budget" -gt 0 ] && timeout -s INT $limit python3 squid/scripts/distill.py --teachers $teachers --num_envs ${DISTILL_ENVS:-4096} --device ${DEVICE:-cuda:0} \
-  --max_iterations 20000 --max_time $budget train.runner.save_interval=25 $resume ${DISTILL_FLAGS:-} > "$SQUID_LOGS_DIR/distill.log" 2>&1 &
+  --max_iterations 20000 --max_time $budget train.runner.save_interval=25 $resume ${DISTILL_FLAGS:-} ${STEP_GRAPH:+env.sim.step_graph=$STEP_GRAPH} > "$SQUID_LOGS_DIR/distill.log" 2>&1 &
 policies="circle=$(latest_run squid_circle) triangle=$(latest_run squid_triangle) half_circle=$(latest_run squid_half_circle)"
 policies="$policies gap=$(latest_run squid_gap) hp=hp:$(latest_run go2_posture)"
 for c in $classes; do

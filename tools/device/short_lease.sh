@@ -10,7 +10,6 @@ budget=${1:-280}
 timeout ${TEST_TIMEOUT:-100} python3 -m pytest -q -x tests/envs/base/test_step_graph.py 2>&1 | tail -3 | tee /tmp/graph_test.txt
 if ! grep -q " passed" /tmp/graph_test.txt || grep -q -E "failed|error" /tmp/graph_test.txt; then
   echo "short_lease: the step graph's CUDA test did not pass; training with sim.step_graph=False"
-  export TUNNEL_FLAGS="env.tunnel.window_size=0 env.sim.step_graph=False"
-  export DISTILL_FLAGS="train.beta.schedule=error train.algorithm.num_mini_batches=8 env.tunnel.window_size=0 env.sim.step_graph=False"
+  export STEP_GRAPH=False  # train.sh and distill_eval.sh pass env.sim.step_graph=False
 fi
 bash tools/device/campaign.sh "$budget"

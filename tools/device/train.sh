@@ -19,6 +19,8 @@ for tn in $tasks; do
   # tunnel tasks: TUNNEL_FLAGS on top of a resumed run's saved config (its window of 256 boxes before 2026-12-17;
   # 0 sizes the window from the courses: triangle 192, gap 208, half-circle 192, circle 240 since the walls of 2026-12-17)
   case $task in squid_*) flags="$flags ${TUNNEL_FLAGS-env.tunnel.window_size=0}";; esac
+  # STEP_GRAPH=False: the torch side of the step eager (tools/device/short_lease.sh, when the CUDA test fails)
+  flags="$flags ${STEP_GRAPH:+env.sim.step_graph=$STEP_GRAPH}"
   # the hard limit (default: budget + 200 s, at most 570 s) keeps the call inside the 600 s a call may run when a
   # cold build runs long; a checkpoint every 50 iterations means a killed run still brings something back
   timeout -s INT ${HARD_LIMIT:-$(( budget + 200 < 570 ? budget + 200 : 570 ))} python3 squid/scripts/train.py --task=$task --num_envs $n \
