@@ -23,13 +23,6 @@ def main() -> None:
     p.add_argument("--old_walls", action="store_true",
                    help="the walls before 2026-12-17: 2-segment passages, boxes fitted to all panel corners")
     a = p.parse_args()
-    if a.old_walls:
-        import functools
-
-        import squid.envs.squid.tunnel_terrain as tt
-
-        tt.CourseOptions = functools.partial(tt.CourseOptions, passage_max_skew=1.0)
-        tt.panel_boxes = tt.oriented_boxes
     from squid.envs import task_registry
     from squid.eval.policies import load_policy_run, make_kind
     from squid.rl.training import make_env
@@ -37,6 +30,8 @@ def main() -> None:
     run = load_policy_run(a.run)
     cfg, tc = task_registry.get_cfgs(run.task)
     cfg.env.num_envs, cfg.sim.device = a.num_envs, a.device
+    if a.old_walls:
+        cfg.tunnel.passage_max_skew, cfg.tunnel.wall_boxes = 1.0, "all_corners"
     env, _, _ = make_env(run.task, env_cfg=cfg, train_cfg=tc)
     actor = make_kind(run).build(env)
     n = a.num_envs

@@ -27,13 +27,11 @@ def course_rows(cls: str, rows: int, cols: int, max_skew: float, fit: str, per_b
     from squid.tunnels.grid import make_grid
     from squid.tunnels.pathway import box_points, depth_in_pathway
 
-    if fit == "all_corners":
-        tt.panel_boxes = tt.oriented_boxes  # the fit of before: a box around all eight panel corners
     opt = CourseOptions(wall_thickness=0.1, passage_max_skew=max_skew)
     grid = make_grid((cls,), num_rows=rows, num_cols=cols, num_blocks=3, seed=0, options=opt)
     rng = np.random.default_rng(0)
     for i, j, course, _ in grid.placed():
-        c, q, h = tt.TunnelTerrain._course_boxes(course, course.entry)
+        c, q, h = tt.course_boxes(course, course.entry, fit)
         pts = box_points(c, q, h, per_box, rng)
         mesh = course.mesh
         depth = depth_in_pathway(mesh, pts)
@@ -52,7 +50,7 @@ def main() -> None:
     p.add_argument("--rows", type=int, default=1, help="difficulty rows of the 6-row training grid to check")
     p.add_argument("--cols", type=int, default=4)
     p.add_argument("--max_skew", type=float, default=None, help="CourseOptions.passage_max_skew (default: its default)")
-    p.add_argument("--fit", choices=["panel", "all_corners"], default="panel")
+    p.add_argument("--fit", choices=["panel", "all_corners"], default="panel", help="tunnel.wall_boxes")
     p.add_argument("--per_box", type=int, default=600, help="sample points per box")
     a = p.parse_args()
     from squid.tunnels import CourseOptions

@@ -36,6 +36,12 @@ class TunnelRobotCfg(Go2FlatCfg):
         # committed experts' rollouts no collider point lay farther than 0.587 m from the base (0.622 m at the joint
         # limits), a policy step moves it ~0.04 m and contacts start 0.01 m out (docs/PERFORMANCE.md)
         wall_thickness = 0.1  # [m] wall panels this thick stop feet that spawn or land deep in a wall
+        # the walls of 2026-12-17 (docs/DESIGN.md "Collision geometry"): passages cut into segments that stay
+        # within passage_max_skew [m] of a parallelogram, and each panel's box in the panel's frame behind the
+        # wall ("panel"). The walls before: passage_max_skew = 1.0 and wall_boxes = "all_corners" (a box fitted
+        # around the panel's eight corners, which stood up to 7.7 cm into twisting passages)
+        passage_max_skew = 0.06
+        wall_boxes = "panel"
         stance_half_width = 0.19  # [m] feet's lateral offset, for the floor height under them at spawn
         contact_gap = 0.01  # [m] contacts are generated within this distance of a wall panel
         panel_friction = 0.5  # [-] = domain_rand.friction_range low end: MuJoCo takes the larger friction of a

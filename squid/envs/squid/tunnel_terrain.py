@@ -110,6 +110,29 @@ def _quat_xyzw(rot: np.ndarray) -> np.ndarray:
 
 
 COLLISION_MODES = ("window", "boxes", "pieces", "mesh")
+WALL_BOX_FITS = {"panel": panel_boxes, "all_corners": oriented_boxes}  # tunnel.wall_boxes
+
+
+def course_boxes(course, origin, wall_boxes: str = "panel") -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Return one placed course's pieces as boxes (centers, xyzw quats, half extents): exact for flat
+    rectangles, ``WALL_BOX_FITS[wall_boxes]`` (``tunnel.wall_boxes``) for the other wall panels."""
+    fit = WALL_BOX_FITS[wall_boxes]
+    offset = np.asarray(origin, dtype=float) - np.asarray(course.entry, dtype=float)
+    centers, quats, halves, hulls = [], [], [], []
+    for piece in course.pieces:
+        if piece.is_box:
+            centers.append(np.asarray(piece.center) + offset)
+            quats.append(np.asarray(piece.quat_xyzw))
+            halves.append(np.asarray(piece.half_extents))
+        else:
+            hulls.append(np.asarray(piece.vertices, dtype=float) + offset)
+    by_size: dict[int, list] = {}
+    for h in hulls:
+        by_size.setdefault(len(h), []).append(h)
+    for size, group in by_size.items():  # wall panels (8 corners) in their own frame; anything else fitted
+        c, q, h = (fit if size == 8 else oriented_boxes)(np.stack(group))
+        centers.extend(c), quats.extend(q), halves.extend(h)
+    return np.asarray(centers).reshape(-1, 3), np.asarray(quats).reshape(-1, 4), np.asarray(halves).reshape(-1, 3)
 
 
 @wp.kernel(enable_backward=False)
@@ -133,7 +156,12 @@ class TunnelTerrain:
         classes = tuple(tcfg.tunnel_classes)
         bands = tuple(tcfg.bands) if tcfg.bands else None  # evaluation: rows are Table II bands
         self.bands = bands
-        options = CourseOptions(wall_thickness=float(tcfg.wall_thickness))
+        # getattr: runs saved before 2026-12-17 lack the wall fields and take today's walls
+        options = CourseOptions(wall_thickness=float(tcfg.wall_thickness),
+                                passage_max_skew=float(getattr(tcfg, "passage_max_skew", 0.06))).check()
+        self.wall_boxes = str(getattr(tcfg, "wall_boxes", "panel"))
+        if self.wall_boxes not in WALL_BOX_FITS:
+            raise ValueError(f"tunnel.wall_boxes={self.wall_boxes!r}; allowed: {', '.join(map(repr, WALL_BOX_FITS))}")
         self.scenario = str(getattr(tcfg, "scenario", "") or "")
         if self.scenario:  # a real-world scenario: one row of its fixed course (tunnel_classes, rows, bands unused)
             self.bands = None
@@ -293,7 +321,7 @@ class TunnelTerrain:
         end = np.zeros_like(start)
         count = 0
         for i, j, course, origin in self.grid.placed():
-            c, q, h = self._course_boxes(course, origin)
+            c, q, h = course_boxes(course, origin, self.wall_boxes)
             cell = i * self.num_cols + j
             start[cell], end[cell] = count, count + len(c)
             count += len(c)
@@ -332,32 +360,11 @@ class TunnelTerrain:
                 count += 1
         return count
 
-    @staticmethod
-    def _course_boxes(course, origin) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Return one placed course's pieces as boxes (centers, xyzw quats, half extents): exact for flat
-        rectangles, ``panel_boxes`` for the other wall panels."""
-        offset = np.asarray(origin, dtype=float) - np.asarray(course.entry, dtype=float)
-        centers, quats, halves, hulls = [], [], [], []
-        for piece in course.pieces:
-            if piece.is_box:
-                centers.append(np.asarray(piece.center) + offset)
-                quats.append(np.asarray(piece.quat_xyzw))
-                halves.append(np.asarray(piece.half_extents))
-            else:
-                hulls.append(np.asarray(piece.vertices, dtype=float) + offset)
-        by_size: dict[int, list] = {}
-        for h in hulls:
-            by_size.setdefault(len(h), []).append(h)
-        for size, group in by_size.items():  # wall panels (8 corners) in their own frame; anything else fitted
-            c, q, h = (panel_boxes if size == 8 else oriented_boxes)(np.stack(group))
-            centers.extend(c), quats.extend(q), halves.extend(h)
-        return np.asarray(centers).reshape(-1, 3), np.asarray(quats).reshape(-1, 4), np.asarray(halves).reshape(-1, 3)
-
     def _add_boxes(self, builder: newton.ModelBuilder, cfg) -> int:
         """Add every piece of every course as a global box."""
         centers, quats, halves = [], [], []
         for _, _, course, origin in self.grid.placed():
-            c, q, h = self._course_boxes(course, origin)
+            c, q, h = course_boxes(course, origin, self.wall_boxes)
             centers.extend(c), quats.extend(q), halves.extend(h)
         for c, q, h in zip(centers, quats, halves):
             builder.add_shape_box(body=-1, xform=wp.transform(tuple(map(float, c)), tuple(map(float, q))),

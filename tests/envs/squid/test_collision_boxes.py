@@ -32,18 +32,52 @@ def test_a_panel_box_lies_behind_its_twisted_quad():
     assert along.max() == pytest.approx(-h[0, 2])  # ...at the outermost corner, so the dent is no deeper
 
 
+@pytest.mark.parametrize("walls", ["today", "before"])
 @pytest.mark.parametrize("tunnel_class", ["triangle", "gap"])
-def test_wall_boxes_stay_out_of_the_pathway(tunnel_class):
+def test_wall_boxes_stay_out_of_the_pathway(tunnel_class, walls):
     """Twisting and tapering passages (unlike rotations, gap widths and angles next to each other): no box
-    point lies more than 1.5 cm inside the pathway (boxes fitted to all eight corners reached 6.0 and 3.5 cm)."""
-    from squid.envs.squid.tunnel_terrain import TunnelTerrain
+    point lies more than 1.5 cm inside the pathway. The walls before 2026-12-17 (2-segment passages, boxes
+    fitted to all eight corners: ``tunnel.passage_max_skew=1.0``, ``tunnel.wall_boxes="all_corners"``) reach
+    more than 3 cm in, which the reference must see."""
+    from squid.envs.squid.tunnel_terrain import course_boxes
     from squid.tunnels import CourseOptions, make_course
 
     params = {"triangle": [{"edge": 0.83, "rotation_deg": 68.0}, {"edge": 0.83, "rotation_deg": 12.0},
                            {"edge": 0.75, "rotation_deg": 56.0}],
               "gap": None}[tunnel_class]
     kw = {"block_params": params} if params else {"band": "medium", "seed": 0}
-    course = make_course(tunnel_class, options=CourseOptions(wall_thickness=0.1), **kw)
-    c, q, h = TunnelTerrain._course_boxes(course, course.entry)
+    skew, fit = (0.06, "panel") if walls == "today" else (1.0, "all_corners")
+    course = make_course(tunnel_class, options=CourseOptions(wall_thickness=0.1, passage_max_skew=skew), **kw)
+    c, q, h = course_boxes(course, course.entry, fit)
     depth = depth_in_pathway(course.mesh, box_points(c, q, h, 300, np.random.default_rng(0)))
-    assert depth.max() < 0.015, f"a wall box reaches {depth.max() * 100:.1f} cm into the pathway"
+    if walls == "today":
+        assert depth.max() < 0.015, f"a wall box reaches {depth.max() * 100:.1f} cm into the pathway"
+    else:
+        assert depth.max() > 0.03, f"the old walls reach only {depth.max() * 100:.1f} cm into the pathway"
+
+
+def test_the_task_config_chooses_the_walls():
+    """``tunnel.passage_max_skew`` and ``tunnel.wall_boxes`` reach the grid and its boxes (a resolved config
+    records which walls a run trained on); bad values are refused with the allowed ones."""
+    from squid.envs.squid.tunnel_terrain import TunnelTerrain, course_boxes
+    from tests.envs.squid.tunnel_helpers import small_tunnel_cfg
+
+    cfg = small_tunnel_cfg("squid_triangle", num_blocks=3).tunnel
+    today = TunnelTerrain(cfg, "cpu")
+    cfg.passage_max_skew, cfg.wall_boxes = 1.0, "all_corners"
+    before = TunnelTerrain(cfg, "cpu")
+    assert before.wall_boxes == "all_corners"
+    pieces = [sum(len(course.pieces) for _, _, course, _ in t.grid.placed()) for t in (today, before)]
+    assert pieces[0] > pieces[1], f"finer passages should have more panels: {pieces}"
+    i, j, course, origin = next(iter(before.grid.placed()))  # the window boxes are the chosen fit's
+    panels, cell = before.window_panels(), i * before.num_cols + j
+    for fit, same in (("all_corners", True), ("panel", False)):
+        half = course_boxes(course, origin, fit)[2]
+        got = panels["half"][panels["start"][cell]:panels["end"][cell]]
+        assert (got.shape == half.shape and np.allclose(got, half)) == same, fit
+    cfg.wall_boxes = "corners"
+    with pytest.raises(ValueError, match=r"tunnel.wall_boxes='corners'; allowed: 'panel', 'all_corners'"):
+        TunnelTerrain(cfg, "cpu")
+    cfg.wall_boxes, cfg.passage_max_skew = "panel", 0.0
+    with pytest.raises(ValueError, match=r"passage_max_skew=0.0 is outside the allowed range"):
+        TunnelTerrain(cfg, "cpu")
