@@ -22,7 +22,7 @@ def course_rows(cls: str, rows: int, cols: int, max_skew: float, fit: str, per_b
     import trimesh
     from scipy.spatial.transform import Rotation
 
-    import squid.envs.squid.tunnel_terrain as tt
+    import squid.envs.squid.wall_boxes as wb
     from squid.tunnels import CourseOptions
     from squid.tunnels.grid import make_grid
     from squid.tunnels.pathway import box_points, depth_in_pathway
@@ -31,7 +31,7 @@ def course_rows(cls: str, rows: int, cols: int, max_skew: float, fit: str, per_b
     grid = make_grid((cls,), num_rows=rows, num_cols=cols, num_blocks=3, seed=0, options=opt)
     rng = np.random.default_rng(0)
     for i, j, course, _ in grid.placed():
-        c, q, h = tt.course_boxes(course, course.entry, fit)
+        c, q, h = wb.course_boxes(course, course.entry, fit)
         pts = box_points(c, q, h, per_box, rng)
         mesh = course.mesh
         depth = depth_in_pathway(mesh, pts)

@@ -18,7 +18,7 @@ from squid.tunnels.pathway import box_points, depth_in_pathway
 def test_a_panel_box_lies_behind_its_twisted_quad():
     """Every inner corner of a twisted panel lies on or in front of the box's inner face, and the box has the
     wall's thickness behind it."""
-    from squid.envs.squid.tunnel_terrain import panel_boxes
+    from squid.envs.squid.wall_boxes import panel_boxes
 
     quad = np.array([[0.0, 0.0, 0.0], [0.3, 0.0, 0.02], [0.3, 0.2, -0.01], [0.0, 0.2, 0.03]])  # 4 cm twist
     panel = np.concatenate([quad, quad + [0.0, 0.0, -0.1]])[None]  # the wall, 0.1 m thick, lies below (-z)
@@ -39,7 +39,7 @@ def test_wall_boxes_stay_out_of_the_pathway(tunnel_class, walls):
     point lies more than 1.5 cm inside the pathway. The walls before 2026-12-17 (2-segment passages, boxes
     fitted to all eight corners: ``tunnel.passage_max_skew=1.0``, ``tunnel.wall_boxes="all_corners"``) reach
     more than 3 cm in, which the reference must see."""
-    from squid.envs.squid.tunnel_terrain import course_boxes
+    from squid.envs.squid.wall_boxes import course_boxes
     from squid.tunnels import CourseOptions, make_course
 
     params = {"triangle": [{"edge": 0.83, "rotation_deg": 68.0}, {"edge": 0.83, "rotation_deg": 12.0},
@@ -59,7 +59,8 @@ def test_wall_boxes_stay_out_of_the_pathway(tunnel_class, walls):
 def test_the_task_config_chooses_the_walls():
     """``tunnel.passage_max_skew`` and ``tunnel.wall_boxes`` reach the grid and its boxes (a resolved config
     records which walls a run trained on); bad values are refused with the allowed ones."""
-    from squid.envs.squid.tunnel_terrain import TunnelTerrain, course_boxes
+    from squid.envs.squid.tunnel_terrain import TunnelTerrain
+    from squid.envs.squid.wall_boxes import course_boxes
     from tests.envs.squid.tunnel_helpers import small_tunnel_cfg
 
     cfg = small_tunnel_cfg("squid_triangle", num_blocks=3).tunnel

@@ -72,7 +72,7 @@ def test_oriented_boxes_cover_a_tilted_panel_and_match_scipy_quaternions():
     import numpy as np
     from scipy.spatial.transform import Rotation
 
-    from squid.envs.squid.tunnel_terrain import _quat_xyzw, oriented_boxes
+    from squid.envs.squid.wall_boxes import _quat_xyzw, oriented_boxes
 
     rng = np.random.default_rng(0)
     rots = Rotation.random(64, random_state=1)
