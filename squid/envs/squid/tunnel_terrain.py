@@ -45,10 +45,11 @@ class TunnelTerrain:
         classes = tuple(tcfg.tunnel_classes)
         bands = tuple(tcfg.bands) if tcfg.bands else None  # evaluation: rows are Table II bands
         self.bands = bands
-        # getattr: runs saved before 2026-12-17 lack the wall fields and take today's walls
+        # runs saved before 2026-12-17 lack the wall fields: their configs are applied onto today's config class
+        # (squid.runs.config), so they take today's walls from its defaults
         options = CourseOptions(wall_thickness=float(tcfg.wall_thickness),
-                                passage_max_skew=float(getattr(tcfg, "passage_max_skew", 0.06))).check()
-        self.wall_boxes = str(getattr(tcfg, "wall_boxes", "panel"))
+                                passage_max_skew=float(tcfg.passage_max_skew)).check()
+        self.wall_boxes = str(tcfg.wall_boxes)
         if self.wall_boxes not in WALL_BOX_FITS:
             raise ValueError(f"tunnel.wall_boxes={self.wall_boxes!r}; allowed: {', '.join(map(repr, WALL_BOX_FITS))}")
         self.scenario = str(getattr(tcfg, "scenario", "") or "")
