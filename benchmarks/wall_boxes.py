@@ -27,7 +27,10 @@ def course_rows(cls: str, rows: int, cols: int, max_skew: float, fit: str, per_b
     from squid.tunnels.grid import make_grid
     from squid.tunnels.pathway import box_points, depth_in_pathway
 
-    opt = CourseOptions(wall_thickness=0.1, passage_max_skew=max_skew)
+    from legged_gym_style_configs.squid.tunnel_config import TunnelRobotCfg
+
+    # the task's walls, with the passage cut under study
+    opt = CourseOptions(wall_thickness=float(TunnelRobotCfg.tunnel.wall_thickness), passage_max_skew=max_skew)
     grid = make_grid((cls,), num_rows=rows, num_cols=cols, num_blocks=3, seed=0, options=opt)
     rng = np.random.default_rng(0)
     for i, j, course, _ in grid.placed():

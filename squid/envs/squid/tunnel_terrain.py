@@ -45,14 +45,15 @@ class TunnelTerrain:
         classes = tuple(tcfg.tunnel_classes)
         bands = tuple(tcfg.bands) if tcfg.bands else None  # evaluation: rows are Table II bands
         self.bands = bands
-        # runs saved before 2026-12-17 lack the wall fields: their configs are applied onto today's config class
-        # (squid.runs.config), so they take today's walls from its defaults
+        # every field is read from the config as it is: a saved config is applied onto today's config class
+        # (squid.runs.config), so a run saved before a field existed takes today's default (runs before 2026-12-17
+        # take today's walls)
         options = CourseOptions(wall_thickness=float(tcfg.wall_thickness),
                                 passage_max_skew=float(tcfg.passage_max_skew)).check()
         self.wall_boxes = str(tcfg.wall_boxes)
         if self.wall_boxes not in WALL_BOX_FITS:
             raise ValueError(f"tunnel.wall_boxes={self.wall_boxes!r}; allowed: {', '.join(map(repr, WALL_BOX_FITS))}")
-        self.scenario = str(getattr(tcfg, "scenario", "") or "")
+        self.scenario = str(tcfg.scenario or "")
         if self.scenario:  # a real-world scenario: one row of its fixed course (tunnel_classes, rows, bands unused)
             self.bands = None
             self.grid = make_scenario_grid(self.scenario, num_cols=int(tcfg.num_cols), num_segments=int(tcfg.num_blocks),
@@ -61,19 +62,19 @@ class TunnelTerrain:
             self.grid = make_grid(
                 classes, num_rows=int(tcfg.num_rows), num_cols=int(tcfg.num_cols), num_blocks=int(tcfg.num_blocks),
                 seed=int(tcfg.seed), spacing=float(tcfg.spacing), bands=bands, options=options,
-                max_difficulty=dict(getattr(tcfg, "max_difficulty", {}) or {}),
+                max_difficulty=dict(tcfg.max_difficulty or {}),
             )
         self.stance_half_width = float(tcfg.stance_half_width)
         self.collision = tcfg.collision
         self.contact_gap = float(tcfg.contact_gap)
         if self.collision not in COLLISION_MODES:
             raise ValueError(f"tunnel.collision={self.collision!r}; allowed: {', '.join(map(repr, COLLISION_MODES))}")
-        self.panel_friction = float(getattr(tcfg, "panel_friction", 0.5))
-        self.window_size = int(getattr(tcfg, "window_size", 256))
+        self.panel_friction = float(tcfg.panel_friction)
+        self.window_size = int(tcfg.window_size)
         if self.window_size < 0:
             raise ValueError(f"tunnel.window_size={self.window_size}; allowed: 0 (sized from the courses) or a "
                              f"positive number of window boxes per world")
-        self.window_radius = float(getattr(tcfg, "window_radius", 0.65))
+        self.window_radius = float(tcfg.window_radius)
         self.num_rows, self.num_cols = self.grid.num_rows, self.grid.num_cols
         self.device = device
         self.mesh_trimesh = self.grid.mesh
