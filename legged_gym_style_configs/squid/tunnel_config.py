@@ -21,7 +21,10 @@ class TunnelRobotCfg(Go2FlatCfg):
         num_rows = 6  # difficulty levels (curriculum rows), d = d_max * row / (rows - 1)
         bands = []  # evaluation: rows are these Table II bands ("low", "medium", "high") instead of levels
         curriculum = True  # False keeps every env on the course cell it was assigned (evaluation)
-        num_cols = 4  # course variants per level
+        # course variants per level (docs/DESIGN.md, "Course variants"): with 4 (before 2026-12-18) the triangle's
+        # training grid held 24 first-block rotations, none between 90 and 120 deg (mod 120, the triangle's
+        # symmetry), and the evaluation's courses that begin there were the ones its expert would not enter
+        num_cols = 16
         num_blocks = 3  # blocks per course, rising difficulty
         spacing = 1.0  # [m] free space between courses in the grid
         seed = 0  # grid seed (the courses), separate from the env seed
@@ -144,7 +147,7 @@ class MixedCfg(TunnelRobotCfg):
 
     class tunnel(TunnelRobotCfg.tunnel):
         tunnel_classes = ["triangle", "circle", "half_circle", "gap"]
-        num_cols = 8
+        num_cols = 32  # 8 course variants per class
 
 
 class ExpertsCfg(MixedCfg):
@@ -154,7 +157,7 @@ class ExpertsCfg(MixedCfg):
         num_envs = 16384  # all classes together: 4096 per class, as each expert's own task
 
     class tunnel(MixedCfg.tunnel):
-        num_cols = 16  # 4 course variants per class, as each expert's own grid
+        num_cols = 64  # 16 course variants per class, as each expert's own grid
 
 
 class TunnelRobotCfgPPO(Go2FlatCfgPPO):

@@ -17,8 +17,10 @@ for tn in $tasks; do
   # squid_experts (every expert in one process) resumes each class's latest run itself
   [ "$task" = squid_experts ] && [ "${RESUME:-0}" = 1 ] && flags="--resume"
   # tunnel tasks: TUNNEL_FLAGS on top of a resumed run's saved config (its window of 256 boxes before 2026-12-17;
-  # 0 sizes the window from the courses: triangle 192, gap 208, half-circle 192, circle 240 since the walls of 2026-12-17)
-  case $task in squid_*) flags="$flags ${TUNNEL_FLAGS-env.tunnel.window_size=0}";; esac
+  # 0 sizes the window from the courses: triangle 192, gap 208, half-circle 192, circle 240 since the walls of 2026-12-17;
+  # its 4 course variants per row before 2026-12-18: 16 per class since, docs/DESIGN.md "Course variants")
+  cols=16; case $task in squid_experts) cols=64;; squid_vrl) cols=32;; esac
+  case $task in squid_*) flags="$flags ${TUNNEL_FLAGS-env.tunnel.window_size=0 env.tunnel.num_cols=$cols}";; esac
   # STEP_GRAPH=False: the torch side of the step eager (tools/device/short_lease.sh, when the CUDA test fails)
   flags="$flags ${STEP_GRAPH:+env.sim.step_graph=$STEP_GRAPH}"
   # the hard limit (default: budget + 200 s, at most 570 s) keeps the call inside the 600 s a call may run when a
