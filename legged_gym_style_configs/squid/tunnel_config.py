@@ -45,6 +45,11 @@ class TunnelRobotCfg(Go2FlatCfg):
         # around the panel's eight corners, which stood up to 7.7 cm into twisting passages)
         passage_max_skew = 0.06
         wall_boxes = "panel"
+        # training courses (not the evaluation's band courses, which always have it): an approach at the class's
+        # easiest cross-section tapering into the first block, as every band course begins, and blocks rising
+        # from block_floor x the row's difficulty (docs/DESIGN.md, "Training courses and the band courses' taper")
+        training_approach = False
+        block_floor = 0.0
         stance_half_width = 0.19  # [m] feet's lateral offset, for the floor height under them at spawn
         contact_gap = 0.01  # [m] contacts are generated within this distance of a wall panel
         panel_friction = 0.5  # [-] = domain_rand.friction_range low end: MuJoCo takes the larger friction of a

@@ -104,10 +104,13 @@ class Course:
         return json.dumps(data)
 
 
-def block_difficulties(difficulty: float, num_blocks: int, rng: np.random.Generator) -> np.ndarray:
-    """Draw rising block difficulties: block k uniformly in [d k / n, d (k + 1) / n]."""
+def block_difficulties(difficulty: float, num_blocks: int, rng: np.random.Generator, floor: float = 0.0) -> np.ndarray:
+    """Draw rising block difficulties: block k uniformly in d (f + (1 - f) [k / n, (k + 1) / n]), f = ``floor``.
+
+    The draws do not depend on ``floor`` (it only rescales them), so a course keeps its other parameters.
+    """
     k = np.arange(num_blocks)
-    return difficulty * (k + rng.uniform(0.0, 1.0, size=num_blocks)) / num_blocks
+    return difficulty * (floor + (1.0 - floor) * (k + rng.uniform(0.0, 1.0, size=num_blocks)) / num_blocks)
 
 
 def make_course(
@@ -147,7 +150,8 @@ def make_course(
     else:
         top = dif.DIFFICULTY_MAX[tunnel_class] if difficulty is None else dif.check_difficulty(tunnel_class, difficulty)
         profiles = [dif.profile_from_difficulty(tunnel_class, d, rng, opt)
-                    for d in block_difficulties(top, num_blocks, rng)]
+                    for d in block_difficulties(top, num_blocks, rng, opt.block_floor)]
+        approach = dif.approach_profile(profiles[0]) if opt.training_approach else None
     pitches = np.deg2rad(rng.uniform(-opt.slope_max_deg, opt.slope_max_deg, size=num_blocks))
     turns = np.deg2rad(rng.uniform(-opt.turn_max_deg, opt.turn_max_deg, size=max(num_blocks - 1, 0)))
     return _assemble(tunnel_class, profiles, pitches, turns, opt, seed, band, difficulty, approach=approach)

@@ -36,6 +36,12 @@ class CourseOptions:
     # Band (evaluation) courses: entry and lead-in at the class's easiest cross-section, blending into the
     # first band block (Profile.approach says why); False starts inside block 1's cross-section.
     band_approach: bool = True
+    # Training (difficulty) courses: True gives them the same approach as band courses (entry and lead-in at
+    # the easiest cross-section, tapering into block 1), so the curriculum's rows teach the taper that every
+    # band course begins with; block_floor f makes their blocks rise from f d to d instead of from 0 to d
+    # (block k uniformly in d (f + (1 - f)(k + U)/n)). Off by default (the courses of before 2026-12-18).
+    training_approach: bool = False
+    block_floor: float = 0.0
 
     def check(self) -> "CourseOptions":
         """Return self, or raise ValueError naming the first field outside its allowed range."""
@@ -43,7 +49,7 @@ class CourseOptions:
                   "passage_max_skew": (1e-4, 1.0), "passage_segments_max": (1, 64),
                   "entry_length": (0.05, 10.0), "lead_length": (0.05, 10.0), "slope_max_deg": (0.0, 30.0),
                   "turn_max_deg": (0.0, 90.0), "wall_thickness": (0.001, 1.0), "base_angles": (0, 360),
-                  "triangle_edge_per_l": (0.5, 2.0)}
+                  "triangle_edge_per_l": (0.5, 2.0), "block_floor": (0.0, 0.9)}
         for name, (lo, hi) in limits.items():
             value = getattr(self, name)
             if not lo <= value <= hi:

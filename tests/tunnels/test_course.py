@@ -124,3 +124,43 @@ def test_options_that_fold_the_wall_or_vanish_raise():
         make_course("gap", seed=1, options=CourseOptions(turn_max_deg=80, passage_segments=1))
     with pytest.raises(ValueError, match=r"wall_thickness=0.*\[0\.001, 1\.0\]"):
         make_course("circle", options=CourseOptions(wall_thickness=0))
+
+
+def test_block_floor_raises_the_blocks_and_keeps_the_draws():
+    """block_floor f puts block k in d (f + (1 - f) [k/n, (k+1)/n]); the draws stay (slopes and turns are the same;
+    the triangle's rotation range grows with d in Table I, so its rotation follows the new difficulty)."""
+    from squid.tunnels import CourseOptions
+
+    d, n, f = 1.5, 3, 0.5
+    base = make_course("triangle", difficulty=d, seed=4, num_blocks=n)
+    high = make_course("triangle", difficulty=d, seed=4, num_blocks=n, options=CourseOptions(block_floor=f))
+    for k, (b0, b1) in enumerate(zip(base.params, high.params)):
+        lo, hi = d * (f + (1 - f) * k / n), d * (f + (1 - f) * (k + 1) / n)
+        assert lo - 1e-9 <= b1["difficulty"] <= hi + 1e-9, (k, b1["difficulty"], lo, hi)
+        # the same uniform draw, rescaled: (d_k / d) = k/n + u/n without a floor
+        assert b1["difficulty"] == pytest.approx(d * (f + (1 - f) * b0["difficulty"] / d))
+        assert b1["slope_deg"] == b0["slope_deg"] and b1["turn_after_deg"] == b0["turn_after_deg"]
+    with pytest.raises(ValueError, match=r"CourseOptions.block_floor=0.95 is outside the allowed range \[0.0, 0.9\]"):
+        CourseOptions(block_floor=0.95).check()
+
+
+def test_training_approach_enters_through_the_easiest_circle(rays):
+    """With training_approach a training course's entry is the difficulty-0 circle (r 0.24 m, by ray casts),
+    and its blocks are those of the course without it."""
+    from squid.tunnels import CourseOptions
+
+    cast, _ = rays
+    plain = make_course("circle", difficulty=1.4, seed=2, num_blocks=3)
+    course = make_course("circle", difficulty=1.4, seed=2, num_blocks=3, options=CourseOptions(training_approach=True))
+    assert [b["radius"] for b in course.params] == [b["radius"] for b in plain.params]
+    for c, r in ((course, 0.24), (plain, plain.params[0]["radius"])):
+        point, _ = c.centerline.sample(0.25)  # middle of the 0.5 m entry passage
+        lat, up = c.centerline.lateral[0], c.centerline.up[0]
+        angles = np.linspace(0, 2 * math.pi, 48, endpoint=False)
+        origin = point[0] + r * up
+        hits, _ = cast(c.mesh, np.repeat(origin[None], len(angles), 0),
+                       np.cos(angles)[:, None] * lat + np.sin(angles)[:, None] * up)
+        np.testing.assert_allclose(np.linalg.norm(hits - origin, axis=1), r, rtol=0.01)
+    assert plain.params[0]["radius"] < 0.235  # so the two entries differ
+    # the approach adds no length: the entry and lead-in only change their cross-sections
+    assert course.centerline.s[-1] == pytest.approx(plain.centerline.s[-1])

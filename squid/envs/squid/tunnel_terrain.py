@@ -48,8 +48,8 @@ class TunnelTerrain:
         # every field is read from the config as it is: a saved config is applied onto today's config class
         # (squid.runs.config), so a run saved before a field existed takes today's default (runs before 2026-12-17
         # take today's walls)
-        options = CourseOptions(wall_thickness=float(tcfg.wall_thickness),
-                                passage_max_skew=float(tcfg.passage_max_skew)).check()
+        options = CourseOptions(wall_thickness=float(tcfg.wall_thickness), passage_max_skew=float(tcfg.passage_max_skew),
+                                training_approach=bool(tcfg.training_approach), block_floor=float(tcfg.block_floor)).check()
         self.wall_boxes = str(tcfg.wall_boxes)
         if self.wall_boxes not in WALL_BOX_FITS:
             raise ValueError(f"tunnel.wall_boxes={self.wall_boxes!r}; allowed: {', '.join(map(repr, WALL_BOX_FITS))}")

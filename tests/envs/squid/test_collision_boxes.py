@@ -82,3 +82,32 @@ def test_the_task_config_chooses_the_walls():
     cfg.wall_boxes, cfg.passage_max_skew = "panel", 0.0
     with pytest.raises(ValueError, match=r"passage_max_skew=0.0 is outside the allowed range"):
         TunnelTerrain(cfg, "cpu")
+
+
+def test_the_task_config_chooses_the_training_courses():
+    """``tunnel.training_approach`` and ``tunnel.block_floor`` reach the training grid: the entry of every course
+    is the class's easiest section, and the blocks of the top row rise from block_floor x its difficulty."""
+    from squid.envs.squid.tunnel_terrain import TunnelTerrain
+    from squid.tunnels.difficulty import DIFFICULTY_MAX
+    from tests.envs.squid.tunnel_helpers import small_tunnel_cfg
+
+    cfg = small_tunnel_cfg("squid_circle", num_blocks=3).tunnel
+    plain = TunnelTerrain(cfg, "cpu")
+    cfg.training_approach, cfg.block_floor = True, 0.6
+    tapered = TunnelTerrain(cfg, "cpu")
+    top = min(DIFFICULTY_MAX["circle"], float(cfg.max_difficulty.get("circle", DIFFICULTY_MAX["circle"])))
+    last = tapered.num_rows - 1
+    for j in range(tapered.num_cols):
+        first = tapered.grid.courses[last][j].params[0]["difficulty"]
+        assert first >= 0.6 * top - 1e-9, (first, top)
+        # the entry ring is the difficulty-0 circle (r 0.24 m): its highest point is 0.48 m above its lowest
+        for t, height in ((tapered, 0.48), (plain, None)):
+            course = t.grid.courses[last][j]
+            entry = course.ceiling_height[0] - course.floor_height[0]
+            if height is not None:
+                assert entry == pytest.approx(height, abs=2e-3)
+            else:
+                assert entry < 0.48 - 1e-3  # without the approach the course begins in its first block
+    cfg.block_floor = 1.0
+    with pytest.raises(ValueError, match=r"block_floor=1.0 is outside the allowed range \[0.0, 0.9\]"):
+        TunnelTerrain(cfg, "cpu")
