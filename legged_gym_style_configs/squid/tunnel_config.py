@@ -21,9 +21,9 @@ class TunnelRobotCfg(Go2FlatCfg):
         num_rows = 6  # difficulty levels (curriculum rows), d = d_max * row / (rows - 1)
         bands = []  # evaluation: rows are these Table II bands ("low", "medium", "high") instead of levels
         curriculum = True  # False keeps every env on the course cell it was assigned (evaluation)
-        # course variants per level (docs/DESIGN.md, "Course variants"): with 4 (before 2026-12-18) the triangle's
+        # course variants per level (docs/DESIGN.md, deviation 13): with 4 (before 2026-12-18) the triangle's
         # training grid held 24 first-block rotations, none between 90 and 120 deg (mod 120, the triangle's
-        # symmetry), and the evaluation's courses that begin there were the ones its expert would not enter
+        # symmetry); 16 cover the rotations, flips and sizes more evenly
         num_cols = 16
         num_blocks = 3  # blocks per course, rising difficulty
         spacing = 1.0  # [m] free space between courses in the grid
@@ -47,7 +47,7 @@ class TunnelRobotCfg(Go2FlatCfg):
         wall_boxes = "panel"
         # training courses (not the evaluation's band courses, which always have it): an approach at the class's
         # easiest cross-section tapering into the first block, as every band course begins, and blocks rising
-        # from block_floor x the row's difficulty (docs/DESIGN.md, "Training courses and the band courses' taper")
+        # from block_floor x the row's difficulty (docs/DESIGN.md, deviation 14; off: not trained yet)
         training_approach = False
         block_floor = 0.0
         stance_half_width = 0.19  # [m] feet's lateral offset, for the floor height under them at spawn
