@@ -47,7 +47,7 @@ class TunnelRobotCfg(Go2FlatCfg):
         wall_boxes = "panel"
         # training courses (not the evaluation's band courses, which always have it): an approach at the class's
         # easiest cross-section tapering into the first block, as every band course begins, and blocks rising
-        # from block_floor x the row's difficulty (docs/DESIGN.md, deviation 14; off: not trained yet)
+        # from block_floor x the row's difficulty (docs/DESIGN.md, deviation 14; off until measured on every band)
         training_approach = False
         block_floor = 0.0
         stance_half_width = 0.19  # [m] feet's lateral offset, for the floor height under them at spawn
