@@ -14,7 +14,7 @@ export TASKS=${TASKS:-"squid_circle:4096 squid_triangle:4096 squid_half_circle:2
 # the committed student (2026-12-13) was trained with the exponential beta and 4 mini-batches: a resume keeps
 # its configs, so the recipe of 2026-12-17 is given on top
 # (and the collision window sized from the courses, 240 boxes for squid_mixed instead of the saved 256)
-# and 8 course variants per class instead of the saved 2 (docs/DESIGN.md "Course variants")
+# and 8 course variants per class instead of the saved 2 (docs/DESIGN.md, deviation 13; MixedCfg.tunnel.num_cols)
 export DISTILL_FLAGS=${DISTILL_FLAGS:-"train.beta.schedule=error train.algorithm.num_mini_batches=8 env.tunnel.window_size=0 env.tunnel.num_cols=32"}
 RESUME=${STUDENT_RESUME:-1} EXPERTS=0 STUDENT=0 DISTILL_LIMIT=$limit bash tools/device/distill_eval.sh "$budget" > /tmp/campaign_distill.txt 2>&1 &
 sleep 3

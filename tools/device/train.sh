@@ -18,7 +18,8 @@ for tn in $tasks; do
   [ "$task" = squid_experts ] && [ "${RESUME:-0}" = 1 ] && flags="--resume"
   # tunnel tasks: TUNNEL_FLAGS on top of a resumed run's saved config (its window of 256 boxes before 2026-12-17;
   # 0 sizes the window from the courses: triangle 192, gap 208, half-circle 192, circle 240 since the walls of 2026-12-17;
-  # its 4 course variants per row before 2026-12-18: 16 per class since, docs/DESIGN.md "Course variants")
+  # its 4 course variants per row before 2026-12-18: the task configs' num_cols since, docs/DESIGN.md deviation 13;
+  # these literals copy TunnelRobotCfg / MixedCfg / ExpertsCfg .tunnel.num_cols, so keep them in step)
   cols=16; case $task in squid_experts) cols=64;; squid_vrl) cols=32;; esac
   case $task in squid_*) flags="$flags ${TUNNEL_FLAGS-env.tunnel.window_size=0 env.tunnel.num_cols=$cols}";; esac
   # STEP_GRAPH=False: the torch side of the step eager (tools/device/short_lease.sh, when the CUDA test fails)
