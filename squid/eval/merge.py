@@ -17,7 +17,8 @@ import numpy as np
 
 from squid.eval.report import TRIAL_FIELDS, concat, write_report
 
-STR_FIELDS = ("policy", "tunnel_class", "band")
+STR_FIELDS = ("policy", "tunnel_class", "band")  # a cell of the report
+TEXT_FIELDS = STR_FIELDS + ("section",)
 INT_FIELDS = ("trial", "col", "reason", "num_blocks", "steps")  # reason: failure code (REASON_NAMES index)
 BOOL_FIELDS = ("success", "failed", "timeout", "truncated", "passable")  # written as 0/1
 KEY_FIELDS = ("policy", "tunnel_class", "band", "trial")  # identifies a trial across folders
@@ -28,7 +29,7 @@ def _column(name: str, values: list[str]) -> np.ndarray:
         return np.array([v.strip().lower() in ("1", "1.0", "true") for v in values], dtype=bool)
     if name in INT_FIELDS:
         return np.asarray(values, dtype=float).astype(np.int64)  # the env writes codes as floats ("1.0")
-    if name in STR_FIELDS or name not in TRIAL_FIELDS:
+    if name in TEXT_FIELDS or name not in TRIAL_FIELDS:
         return np.array(values, dtype=str)
     return np.asarray(values, dtype=float)
 

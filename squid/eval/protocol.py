@@ -15,6 +15,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import torch
 
+from squid.eval.sections import trial_sections
 from squid.tunnels import BANDS
 
 # sections the protocol owns; the rest (observations, control, init pose, sim) comes from the policy's own run
@@ -203,6 +204,8 @@ def run_class(policy, tunnel_class: str, protocol: Protocol, on_env=None) -> dic
         if on_env is not None:
             on_env(env, actor)
         rec = run_episodes(env, actor, protocol.max_steps)
+        rows, cols = layout.row[sl], layout.col[sl]
+        rec.update(section=trial_sections(env.terrain.grid.courses, rows, cols, rec["progress"]))
         rec.update(band=np.array([layout.bands[r] for r in layout.row[sl]]), trial=layout.trial[sl],
                    col=layout.col[sl], speed=layout.speed[sl], num_blocks=np.full(sl.stop - sl.start, protocol.num_blocks),
                    passable=course_marks(env, layout.row[sl], layout.col[sl]))

@@ -14,7 +14,7 @@ from squid.tunnels import BANDS, TUNNEL_CLASSES
 
 TRIAL_FIELDS = ("policy", "tunnel_class", "band", "trial", "col", "speed", "success", "failed", "reason", "timeout",
                 "truncated", "time", "progress", "start", "course_length", "num_blocks", "collisions", "energy", "steps",
-                "passable")
+                "passable", "section")
 REASON_NAMES = ("none", "contact", "orientation", "left_tunnel")
 
 
@@ -104,8 +104,9 @@ def _fmt(v, lo, hi, pct=False, digits=2) -> str:
     return f"{f.format(v * s)} [{f.format(lo * s)}, {f.format(hi * s)}]"
 
 
-def markdown(rows: list[dict], pooled: list[dict], meta: dict) -> str:
-    """Return results.md: the protocol, then the policy x class x band table and the pooled success."""
+def markdown(rows: list[dict], pooled: list[dict], meta: dict, sections: list[str] | None = None) -> str:
+    """Return results.md: the protocol, the policy x class x band table, the pooled success and, given the
+    table lines of ``squid.eval.sections.markdown``, where the failed and timed-out trials ended."""
     lines = [f"# Evaluation: {meta.get('name', '')}", ""]
     lines += [f"- {k}: {v}" for k, v in meta.items() if k != "name"]
     lines += ["", "Success = exit reached without a reset-causing failure; RW = real-world criterion (>= 80 % of "
@@ -131,7 +132,18 @@ def markdown(rows: list[dict], pooled: list[dict], meta: dict) -> str:
     lines += ["", "## Success over all cells", "", "| policy | trials | success % |", "|---|---|---|"]
     lines += [f"| {p['policy']} | {p['trials']} | {_fmt(p['success'], p['success_lo'], p['success_hi'], pct=True)} |"
               for p in pooled]
+    if sections:
+        lines += ["", "## Where the trials that did not succeed ended", "",
+                  "Section of each trial's furthest base position along the centreline (trials.csv `section`).", ""]
+        lines += sections
     return "\n".join(lines) + "\n"
+
+
+def section_lines(trials: dict[str, np.ndarray]) -> list[str] | None:
+    """Return the 'where trials ended' table lines, or None for trials without a section column."""
+    from squid.eval.sections import markdown as sections_markdown, where_ended
+
+    return sections_markdown(where_ended(trials)) if "section" in trials else None
 
 
 def write_report(out_dir: str, trials: dict[str, np.ndarray], meta: dict, ablations: list[str] | None = None,
@@ -145,7 +157,7 @@ def write_report(out_dir: str, trials: dict[str, np.ndarray], meta: dict, ablati
              "results": write_csv(os.path.join(out_dir, "results.csv"), rows)}
     paths["markdown"] = os.path.join(out_dir, "results.md")
     with open(paths["markdown"], "w") as f:
-        f.write(markdown(rows, pooled, meta))
+        f.write(markdown(rows, pooled, meta, section_lines(trials)))
     paths.update(figures.success_vs_difficulty(rows, out_dir))
     paths.update(figures.radar(rows, out_dir))
     if ablations:

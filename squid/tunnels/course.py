@@ -55,6 +55,9 @@ class Course:
     ceiling_height: np.ndarray
     rings: np.ndarray = field(repr=False)
     profiles: list[Profile] = field(repr=False)
+    # (name, s_start, s_end) [m] of every section in course order: "entry", "lead_in", "block 1", "passage 1-2",
+    # ..., "lead_out", "exit" (joined courses: "entry", "block k", "exit"); squid.eval reports where trials end
+    sections: list[tuple[str, float, float]] = field(default_factory=list, repr=False)
 
     @property
     def class_index(self) -> int:
@@ -75,6 +78,15 @@ class Course:
     def exit(self) -> np.ndarray:
         """Return the exit point (3,) on the floor datum (m)."""
         return self.centerline.points[-1].copy()
+
+    def section_at(self, s: float) -> str:
+        """Return the name of the section that holds distance ``s`` (m) along the course (clamped to its ends)."""
+        if not self.sections:
+            raise ValueError("this course has no section bounds (built before Course.sections existed)")
+        for name, _, s1 in self.sections:
+            if s < s1:
+                return name
+        return self.sections[-1][0]
 
     def metadata(self) -> dict:
         """Return the course's description (class, seed, blocks, lengths, counts) as a dict."""
@@ -297,8 +309,18 @@ def _assemble(tunnel_class, profiles, pitches, turns, opt, seed, band, difficult
         difficulty=None if difficulty is None else float(difficulty), params=params,
         mesh=build_mesh(rings), pieces=build_pieces(rings, opt.wall_thickness), centerline=centerline,
         labels=labels, floor_height=rings[:, i_down, 2].copy(), ceiling_height=rings[:, i_up, 2].copy(),
-        rings=rings, profiles=list(blocks),
+        rings=rings, profiles=list(blocks), sections=_section_bounds(sections, starts, o),
     )
+
+
+def _section_bounds(sections, starts, o: int) -> list[tuple[str, float, float]]:
+    """Name each section (blocks and passages counted from 1) with its [s_start, s_end] along the course (m)."""
+    out = []
+    for i, sec in enumerate(sections):
+        kind, k0, k1 = sec[0], sec[6] - o + 1, sec[7] - o + 1
+        name = f"block {k0}" if kind == "block" else f"passage {k0}-{k1}" if kind == "passage" else kind
+        out.append((name, float(starts[i]), float(starts[i + 1])))
+    return out
 
 
 def _sweep(sections, centers, radii, directions):

@@ -24,7 +24,8 @@ def _trials(cls):
             "time": np.where(ok, 9.25, 4.5), "progress": np.where(ok, 5.4, np.tile([1.2, 2.4, 3.125], 2)),
             "start": np.full(n, 0.4), "course_length": np.full(n, 5.6), "num_blocks": np.full(n, 3, dtype=np.int64),
             "collisions": np.arange(n, dtype=float) * 1.5, "energy": np.linspace(80.0, 130.0, n),
-            "steps": np.full(n, 450, dtype=np.int64), "passable": np.array([1, 1, 0, 1, 1, 0], bool)}
+            "steps": np.full(n, 450, dtype=np.int64), "passable": np.array([1, 1, 0, 1, 1, 0], bool),
+            "section": np.where(ok, "exit", np.tile(["block 1", "lead_in", "passage 2-3"], 2))}
 
 
 @pytest.fixture

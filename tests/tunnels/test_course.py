@@ -164,3 +164,27 @@ def test_training_approach_enters_through_the_easiest_circle(rays):
     assert plain.params[0]["radius"] < 0.235  # so the two entries differ
     # the approach adds no length: the entry and lead-in only change their cross-sections
     assert course.centerline.s[-1] == pytest.approx(plain.centerline.s[-1])
+
+
+@pytest.mark.parametrize("kwargs", [dict(band="medium"), dict(difficulty=0.5)])
+def test_sections_tile_the_course_and_match_the_block_bounds(kwargs):
+    c = make_course("half_circle", seed=3, num_blocks=3, **kwargs)
+    names = [n for n, _, _ in c.sections]
+    assert names == ["entry", "lead_in", "block 1", "passage 1-2", "block 2", "passage 2-3", "block 3", "lead_out",
+                     "exit"]
+    bounds = np.array([(s0, s1) for _, s0, s1 in c.sections])
+    assert bounds[0, 0] == 0.0 and bounds[-1, 1] == pytest.approx(c.length)
+    assert np.allclose(bounds[1:, 0], bounds[:-1, 1])  # contiguous, no gap or overlap
+    for k, p in enumerate(c.params):  # the block sections are the blocks' own recorded bounds
+        assert c.sections[2 + 2 * k][1:] == pytest.approx((p["s_start"], p["s_end"]))
+    mid = 0.5 * (c.params[1]["s_start"] + c.params[1]["s_end"])
+    assert c.section_at(mid) == "block 2"
+    assert c.section_at(c.params[0]["s_start"] - 1e-3) == "lead_in"
+    assert c.section_at(-1.0) == "entry" and c.section_at(c.length + 1.0) == "exit"
+
+
+def test_joined_course_sections_have_no_passages():
+    from squid.tunnels.course import make_fixed_course
+
+    c = make_fixed_course("circle", [{"radius": 0.3}] * 2)
+    assert [n for n, _, _ in c.sections] == ["entry", "block 1", "block 2", "exit"]

@@ -38,6 +38,12 @@ def first_hit_kernel(mesh: wp.uint64, origins: wp.array(dtype=wp.vec3), directio
         face_out[i] = -1
 
 
+def course_options(tcfg) -> CourseOptions:
+    """Return the CourseOptions of a tunnel config section (checked: a bad field raises, naming its range)."""
+    return CourseOptions(wall_thickness=float(tcfg.wall_thickness), passage_max_skew=float(tcfg.passage_max_skew),
+                         training_approach=bool(tcfg.training_approach), block_floor=float(tcfg.block_floor)).check()
+
+
 class TunnelTerrain:
     """Generate the grid once and expose it to Newton (``add_to_builder``), Warp (``mesh``) and torch."""
 
@@ -48,8 +54,7 @@ class TunnelTerrain:
         # every field is read from the config as it is: a saved config is applied onto today's config class
         # (squid.runs.config), so a run saved before a field existed takes today's default (runs before 2026-12-17
         # take today's walls)
-        options = CourseOptions(wall_thickness=float(tcfg.wall_thickness), passage_max_skew=float(tcfg.passage_max_skew),
-                                training_approach=bool(tcfg.training_approach), block_floor=float(tcfg.block_floor)).check()
+        options = course_options(tcfg)
         self.wall_boxes = str(tcfg.wall_boxes)
         if self.wall_boxes not in WALL_BOX_FITS:
             raise ValueError(f"tunnel.wall_boxes={self.wall_boxes!r}; allowed: {', '.join(map(repr, WALL_BOX_FITS))}")
