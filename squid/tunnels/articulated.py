@@ -136,8 +136,10 @@ def _section_passes(tunnel_class: str, params: tuple, margin: float) -> bool:
 def course_passable(course, margin: float = DEFAULT_MARGIN) -> bool:
     """Return whether every block's cross-section of a course admits a static Go2 posture (see the module doc).
 
-    Slopes, bends and the blending passages are not checked (a passage is never narrower than its wider
-    neighbour, docs/TUNNELS.md). A block is rebuilt from its class's ``section_params`` rounded to 0.1 mm (a
+    Slopes, bends, lead-ins and the blending passages are not checked. A passage blends its neighbours ray by ray,
+    so it is never wider than the wider one, but it may be narrower than both; measured on the evaluation courses
+    (``benchmarks/passage_passability.py``, triangle / circle / half-circle, seeds 0-1), no lead-in or passage ring
+    fails the posture search where the course's blocks pass. A block is rebuilt from its class's ``section_params`` rounded to 0.1 mm (a
     triangle by its ``edge`` in metres, not by ``l``).
     """
     for block in course.params:
