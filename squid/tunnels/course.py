@@ -242,7 +242,7 @@ def _sections(profiles, pitches, turns, opt, joined: bool = False, approach: boo
     if joined:  # modular segments end to end (one cross-section, level, straight): no passages
         out = [("entry", opt.entry_length, 1, 0.0, 0.0, 0.0, 0, 0)]
         out += [("block", opt.block_length, 1, 0.0, 0.0, 0.0, k, k) for k in range(n)]
-        return out + [("exit", opt.entry_length, 1, 0.0, 0.0, 0.0, n - 1, n - 1)]
+        return out + [("exit", opt.exit_length, 1, 0.0, 0.0, 0.0, n - 1, n - 1)]
     out = [("entry", opt.entry_length, 1, 0.0, 0.0, 0.0, 0, 0),
            ("lead_in", opt.lead_length, opt.passage_segments, 0.0, pitches[0], 0.0, 0, o)]
     for k in range(n):
@@ -251,7 +251,7 @@ def _sections(profiles, pitches, turns, opt, joined: bool = False, approach: boo
             out.append(("passage", opt.passage_length, opt.passage_segments, pitches[k], pitches[k + 1], turns[k],
                         k + o, k + 1 + o))
     out.append(("lead_out", opt.lead_length, opt.passage_segments, pitches[-1], 0.0, 0.0, n - 1 + o, n - 1 + o))
-    out.append(("exit", opt.entry_length, 1, 0.0, 0.0, 0.0, n - 1 + o, n - 1 + o))
+    out.append(("exit", opt.exit_length, 1, 0.0, 0.0, 0.0, n - 1 + o, n - 1 + o))
     return out
 
 

@@ -24,7 +24,11 @@ class CourseOptions:
     # quad misses its surface or overhangs its edges by about the skew, and an overhang is a lip in the pathway
     passage_max_skew: float = 0.06
     passage_segments_max: int = 16
-    entry_length: float = 0.5
+    # [m] the entry holds the whole standing Go2 at the spawn (TunnelRobotCfg.tunnel.spawn_s = 0.4 m, head front
+    # 0.34 m ahead of the base): with 0.5 m the head began inside a band course's lead-in taper, and the first step
+    # ended 6 of 10 circle medium trials and every high one by a head contact (benchmarks/spawn_contacts.py)
+    entry_length: float = 0.8
+    exit_length: float = 0.5
     lead_length: float = 0.4
     slope_max_deg: float = 8.0  # |pitch| of a block
     turn_max_deg: float = 15.0  # |yaw change| in one passage
@@ -47,7 +51,8 @@ class CourseOptions:
         """Return self, or raise ValueError naming the first field outside its allowed range."""
         limits = {"block_length": (0.1, 10.0), "passage_length": (0.05, 10.0), "passage_segments": (1, 32),
                   "passage_max_skew": (1e-4, 1.0), "passage_segments_max": (1, 64),
-                  "entry_length": (0.05, 10.0), "lead_length": (0.05, 10.0), "slope_max_deg": (0.0, 30.0),
+                  "entry_length": (0.05, 10.0), "exit_length": (0.05, 10.0), "lead_length": (0.05, 10.0),
+                  "slope_max_deg": (0.0, 30.0),
                   "turn_max_deg": (0.0, 90.0), "wall_thickness": (0.001, 1.0), "base_angles": (0, 360),
                   "triangle_edge_per_l": (0.5, 2.0), "block_floor": (0.0, 0.9)}
         for name, (lo, hi) in limits.items():

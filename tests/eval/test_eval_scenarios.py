@@ -13,7 +13,7 @@ import pytest
 import torch
 
 from squid.eval.evaluate import evaluate, parse_args
-from squid.tunnels import SCENARIOS
+from squid.tunnels import SCENARIOS, CourseOptions
 
 TIMEOUT_OVERRIDE = "env.env.episode_length_s=0.5"
 
@@ -60,7 +60,8 @@ def test_scenario_terrain_one_row_of_fixed_courses():
     terrain = TunnelTerrain(tc, torch.device("cpu"))
     assert (terrain.num_rows, terrain.num_cols) == (1, 2) and terrain.bands is None
     assert torch.all(terrain.class_index == 0) and torch.all(terrain.band_index == 2)  # triangle, high band
-    np.testing.assert_allclose(terrain.length.numpy(), 4.0)
+    opt = CourseOptions()
+    np.testing.assert_allclose(terrain.length.numpy(), opt.entry_length + 3.0 + opt.exit_length, rtol=1e-6)
     # the walkway moves up the 40 deg floor by w; the uphill foot (w + 0.19 m across) sits (w + 0.19) tan(40) higher
     floor = terrain.cl_floor[0, 0].numpy()
     w = terrain.cl_points[0, 0, :, 1].numpy() - terrain.grid.origins[0, 0][1]  # the course runs along +x
@@ -83,7 +84,8 @@ def test_tiny_scenario_evaluation_end_to_end(tiny_run, tmp_path):
             "env.depth.enable=True"]
     paths = evaluate(parse_args(argv), on_env=on_env)
     assert [s[0] for s in seen] == ["real_circle", "real_triangle", "real_gap"]
-    assert all(s[1:] == (1, 1, True, 4.0) for s in seen), seen
+    length = CourseOptions().entry_length + 3.0 + CourseOptions().exit_length  # three 1 m segments between the passages
+    assert all(s[1:4] == (1, 1, True) and s[4] == pytest.approx(length) for s in seen), seen
     out = tmp_path / "rw"
     for f in ("trials.csv", "results.csv", "results.md", "scenarios.png"):
         assert (out / f).is_file() and os.path.getsize(out / f) > 0, f
@@ -93,16 +95,16 @@ def test_tiny_scenario_evaluation_end_to_end(tiny_run, tmp_path):
     assert [(t["scenario"], int(t["trial"])) for t in trials] == [(s, k) for s in SCENARIOS for k in (0, 1)]
     assert {t["tunnel_class"] for t in trials} == {"circle", "triangle", "gap"}
     for t in trials:
-        assert float(t["course_length"]) == pytest.approx(4.0) and int(t["num_blocks"]) == 3
+        assert float(t["course_length"]) == pytest.approx(length) and int(t["num_blocks"]) == 3
         assert 0.0 < float(t["time"]) <= 0.5 + 0.021  # every trial ended (time-out or an early failure) in 30 steps
         assert int(t["truncated"]) == 0
     with open(out / "results.csv") as f:
         rows = list(csv.DictReader(f))
     assert [r["scenario"] for r in rows] == list(SCENARIOS) and all(int(r["trials"]) == 2 for r in rows)
     for r in rows:
-        covered = np.mean([float(t["progress"]) / 4.0 for t in trials if t["scenario"] == r["scenario"]])
+        covered = np.mean([float(t["progress"]) / length for t in trials if t["scenario"] == r["scenario"]])
         assert float(r["covered_fraction"]) == pytest.approx(covered, abs=1e-4)
-        assert float(r["realworld_success"]) == 0.0  # 0.5 s cannot cover 80 % of 4 m
+        assert float(r["realworld_success"]) == 0.0  # 0.5 s cannot cover 80 % of 4.3 m
         assert 0.0 <= float(r["realworld_success_lo"]) <= float(r["realworld_success_hi"]) <= 1.0
     assert {r["scenario"]: float(r["paper_realworld_success"]) for r in rows} == {
         "real_circle": 0.7, "real_triangle": 0.6, "real_gap": 0.8}

@@ -39,13 +39,14 @@ def _stations(course):
 
 
 def test_segments_are_one_metre_straight_level_and_joined(scenario_courses):
+    opt = CourseOptions()
     for name, course in scenario_courses.items():
         assert len(course.params) == SCENARIOS[name].num_segments == 3
         for k, b in enumerate(course.params):
             assert b["s_end"] - b["s_start"] == pytest.approx(1.0)
-            assert b["s_start"] == pytest.approx(0.5 + k)  # end to end after the 0.5 m entry passage
+            assert b["s_start"] == pytest.approx(opt.entry_length + k)  # end to end after the entry passage
             assert b["slope_deg"] == 0.0 and b["turn_after_deg"] == 0.0
-        assert course.length == pytest.approx(4.0)
+        assert course.length == pytest.approx(opt.entry_length + 3.0 + opt.exit_length)
         np.testing.assert_allclose(course.centerline.points[:, 1:], 0.0, atol=1e-12)  # straight, level, along +x
         np.testing.assert_allclose(course.centerline.tangents, np.tile([1.0, 0.0, 0.0], (len(course.centerline.s), 1)),
                                    atol=1e-12)
@@ -148,7 +149,9 @@ def test_scenario_grid_one_row_of_identical_courses():
     assert (grid.num_rows, grid.num_cols) == (1, 3)
     assert np.all(grid.class_index == 0) and grid.bands is None
     np.testing.assert_allclose(grid.difficulty, grid.courses[0][0].params[0]["difficulty"])
-    assert len(grid.courses[0][0].params) == 2 and grid.courses[0][0].length == pytest.approx(3.0)
+    opt = CourseOptions()
+    assert len(grid.courses[0][0].params) == 2
+    assert grid.courses[0][0].length == pytest.approx(opt.entry_length + 2.0 + opt.exit_length)
     # distinct, non-overlapping cells
     lo = [p.vertices.min(0)[1] for p in grid.pieces]
     assert len(grid.pieces) == 3 * len(grid.courses[0][0].pieces) and np.ptp(lo) > 1.0
