@@ -47,9 +47,10 @@ class TunnelRobotCfg(Go2FlatCfg):
         wall_boxes = "panel"
         # training courses (not the evaluation's band courses, which always have it): an approach at the class's
         # easiest cross-section tapering into the first block, as every band course begins, and blocks rising
-        # from block_floor x the row's difficulty (docs/DESIGN.md, deviation 14; off until measured on every band)
-        training_approach = False
-        block_floor = 0.0
+        # from block_floor x the row's difficulty (docs/DESIGN.md, deviation 14; on since 2026-12-20: the half-circle's
+        # high band 0 -> 10-22 %, low and medium within their intervals; a resumed run keeps the values it saved)
+        training_approach = True
+        block_floor = 0.5
         stance_half_width = 0.19  # [m] feet's lateral offset, for the floor height under them at spawn
         contact_gap = 0.01  # [m] contacts are generated within this distance of a wall panel
         panel_friction = 0.5  # [-] = domain_rand.friction_range low end: MuJoCo takes the larger friction of a

@@ -92,6 +92,8 @@ def test_the_task_config_chooses_the_training_courses():
     from tests.envs.squid.tunnel_helpers import small_tunnel_cfg
 
     cfg = small_tunnel_cfg("squid_circle", num_blocks=3).tunnel
+    assert (cfg.training_approach, cfg.block_floor) == (True, 0.5)  # the task's default (DESIGN.md, deviation 14)
+    cfg.training_approach, cfg.block_floor = False, 0.0
     plain = TunnelTerrain(cfg, "cpu")
     cfg.training_approach, cfg.block_floor = True, 0.6
     tapered = TunnelTerrain(cfg, "cpu")
