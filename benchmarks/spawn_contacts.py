@@ -20,7 +20,7 @@ sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 def spawn_failures(tunnel_class: str, bands: list[str], trials: int, seed: int, device: str):
     """Return per band (failed at the first step, trials, Counter of the bodies with the largest force)."""
     from squid.eval.policies import make_kind
-    from squid.eval.protocol import Protocol, build_env, eval_env_cfg, make_layout, start_trials
+    from squid.eval.protocol import FAILURE_REASONS, Protocol, build_env, eval_env_cfg, make_layout, start_trials
     from squid.runs.run import Run
     from squid.envs import task_registry
     from squid.utils.config import class_to_dict
@@ -37,7 +37,7 @@ def spawn_failures(tunnel_class: str, bands: list[str], trials: int, seed: int, 
     with torch.inference_mode():
         _, _, dones, _ = env.step(torch.zeros(env.num_envs, env.num_actions, device=env.device))
         failed = torch.zeros_like(dones, dtype=torch.bool)
-        for r in ("contact", "orientation", "left_tunnel"):
+        for r in FAILURE_REASONS:  # the reasons the evaluation counts as a failure
             failed |= env.termination_reasons[r].bool()
         force = torch.linalg.vector_norm(env.contact_forces, dim=-1) * env.body_term_shapes
     out = {}

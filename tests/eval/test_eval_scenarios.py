@@ -84,7 +84,8 @@ def test_tiny_scenario_evaluation_end_to_end(tiny_run, tmp_path):
             "env.depth.enable=True"]
     paths = evaluate(parse_args(argv), on_env=on_env)
     assert [s[0] for s in seen] == ["real_circle", "real_triangle", "real_gap"]
-    length = CourseOptions().entry_length + 3.0 + CourseOptions().exit_length  # three 1 m segments between the passages
+    opt = CourseOptions()
+    length = opt.entry_length + 3.0 + opt.exit_length  # three 1 m segments between the passages
     assert all(s[1:4] == (1, 1, True) and s[4] == pytest.approx(length) for s in seen), seen
     out = tmp_path / "rw"
     for f in ("trials.csv", "results.csv", "results.md", "scenarios.png"):
