@@ -94,7 +94,7 @@ def first_hit_z(mesh: trimesh.Trimesh, origins: np.ndarray, direction: float) ->
 def course_data(course, centerline_points: int = 160, stance_half_width: float = 0.19) -> CourseData:
     """Return the placed course and its centreline figures (``TunnelTerrain._build_tensors`` for one cell)."""
     offset = -np.asarray(course.entry, dtype=float)
-    mesh = course.mesh.copy()
+    mesh = course.sensing_mesh.copy()  # with the exit apron, as TunnelGrid.mesh (the env's ray-cast surface)
     cl = course.centerline
     s = np.linspace(0.0, course.length, int(centerline_points))
     _, t = cl.sample(s)

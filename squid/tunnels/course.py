@@ -22,7 +22,7 @@ import trimesh
 
 from . import difficulty as dif
 from .centerline import Centerline, integrate_centerline
-from .mesh import build_mesh, ring_vertices
+from .mesh import build_apron, build_mesh, ring_vertices
 from .options import CourseOptions
 from .pieces import ConvexPiece, build_pieces, quad_skew
 from .profiles import Profile
@@ -58,6 +58,13 @@ class Course:
     # (name, s_start, s_end) [m] of every section in course order: "entry", "lead_in", "block 1", "passage 1-2",
     # ..., "lead_out", "exit" (joined courses: "entry", "block k", "exit"); squid.eval reports where trials end
     sections: list[tuple[str, float, float]] = field(default_factory=list, repr=False)
+    # the level floor past the exit (CourseOptions.exit_apron; None when 0): part of what sensors see, not a wall
+    apron: trimesh.Trimesh | None = field(default=None, repr=False)
+
+    @property
+    def sensing_mesh(self) -> trimesh.Trimesh:
+        """Return the inner surface plus the floor apron past the exit: the surface ray casts see (m)."""
+        return self.mesh if self.apron is None else trimesh.util.concatenate([self.mesh, self.apron])
 
     @property
     def class_index(self) -> int:
@@ -310,7 +317,14 @@ def _assemble(tunnel_class, profiles, pitches, turns, opt, seed, band, difficult
         mesh=build_mesh(rings), pieces=build_pieces(rings, opt.wall_thickness), centerline=centerline,
         labels=labels, floor_height=rings[:, i_down, 2].copy(), ceiling_height=rings[:, i_up, 2].copy(),
         rings=rings, profiles=list(blocks), sections=_section_bounds(sections, starts, o),
+        apron=_apron(centerline.points[-1], centerline.tangents[-1], opt),
     )
+
+
+def _apron(exit_floor: np.ndarray, tangent: np.ndarray, opt: CourseOptions) -> trimesh.Trimesh | None:
+    """Return the floor apron past the exit, level at the exit's floor datum (the walking floor; the gap's shelf
+    edges, above its trench), or None."""
+    return build_apron(exit_floor, tangent, opt.exit_apron, opt.apron_half_width) if opt.exit_apron > 0 else None
 
 
 def _section_bounds(sections, starts, o: int) -> list[tuple[str, float, float]]:

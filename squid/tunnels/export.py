@@ -56,6 +56,8 @@ def _add_course(stage, root: str, course: Course, offset: np.ndarray, with_piece
     UsdGeom.Xform.Define(stage, root)
     mesh = _define_mesh(stage, f"{root}/inner_surface", course.mesh.vertices + offset, course.mesh.faces)
     mesh.GetPrim().SetCustomDataByKey("squid:metadata", course.to_json())
+    if course.apron is not None:  # the floor past the exit (CourseOptions.exit_apron)
+        _define_mesh(stage, f"{root}/exit_apron", course.apron.vertices + offset, course.apron.faces)
     if with_pieces:
         UsdGeom.Scope.Define(stage, f"{root}/pieces")
         for k, piece in enumerate(course.pieces):

@@ -47,10 +47,10 @@ class TunnelGrid:
 
     @property
     def mesh(self) -> trimesh.Trimesh:
-        """Return all inner surfaces merged into one mesh in grid coordinates."""
+        """Return every course's sensing surface (inner surface and exit apron) merged, in grid coordinates."""
         meshes = []
         for _, _, course, origin in self.placed():
-            m = course.mesh.copy()
+            m = course.sensing_mesh.copy()
             m.apply_translation(origin - course.entry)
             meshes.append(m)
         return trimesh.util.concatenate(meshes)
@@ -145,5 +145,7 @@ def _layout(courses, spacing) -> np.ndarray:
 
 
 def _bounds(course: Course):
-    v = np.concatenate([p.vertices for p in course.pieces]) - course.entry
+    """Return the course's (min, max) corners (m) relative to its entry: its walls and its exit apron."""
+    aprons = [course.apron.vertices] if course.apron is not None else []
+    v = np.concatenate([p.vertices for p in course.pieces] + aprons) - course.entry
     return v.min(axis=0), v.max(axis=0)

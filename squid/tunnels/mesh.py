@@ -42,3 +42,16 @@ def tube_faces(rings: np.ndarray) -> np.ndarray:
 def build_mesh(rings: np.ndarray) -> trimesh.Trimesh:
     """Build the inner-surface mesh (m) of a tube through rings (M, K, 3), open at both ends."""
     return trimesh.Trimesh(vertices=rings.reshape(-1, 3), faces=tube_faces(rings), process=False)
+
+
+def build_apron(point: np.ndarray, tangent: np.ndarray, length: float, half_width: float) -> trimesh.Trimesh:
+    """Build a level floor rectangle (m) that continues a course past its exit: ``length`` along the horizontal
+    part of ``tangent`` from ``point`` (the exit's floor on the centerline), ``half_width`` to either side,
+    normal up (+z, the side the sensors cast from)."""
+    t = np.array([tangent[0], tangent[1], 0.0], dtype=float)
+    t /= np.linalg.norm(t)
+    n = np.array([-t[1], t[0], 0.0])
+    p = np.asarray(point, dtype=float)
+    v = np.stack([p - half_width * n, p + length * t - half_width * n, p + length * t + half_width * n,
+                  p + half_width * n])
+    return trimesh.Trimesh(vertices=v, faces=[[0, 1, 2], [0, 2, 3]], process=False)

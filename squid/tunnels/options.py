@@ -29,6 +29,12 @@ class CourseOptions:
     # ended 6 of 10 circle medium trials and every high one by a head contact (benchmarks/spawn_contacts.py)
     entry_length: float = 0.8
     exit_length: float = 0.5
+    # [m] the floor goes on this far past the exit, level, as a real tunnel stands on the lab floor: the sensing
+    # mesh only (height scan, depth, the "mesh" collision mode; episodes end at length - exit_margin, before a
+    # foot gets there). Without it the height scan's front rows read misses (-1 m) over the last 0.6 m: 6 of
+    # the half-circle expert's 12 high-band time-outs (seed 1) stood still there (docs/DESIGN.md, deviation 16)
+    exit_apron: float = 0.7
+    apron_half_width: float = 0.6  # [m] each side of the centerline (the height scan reaches 0.4 m)
     lead_length: float = 0.4
     slope_max_deg: float = 8.0  # |pitch| of a block
     turn_max_deg: float = 15.0  # |yaw change| in one passage
@@ -52,6 +58,7 @@ class CourseOptions:
         limits = {"block_length": (0.1, 10.0), "passage_length": (0.05, 10.0), "passage_segments": (1, 32),
                   "passage_max_skew": (1e-4, 1.0), "passage_segments_max": (1, 64),
                   "entry_length": (0.05, 10.0), "exit_length": (0.05, 10.0), "lead_length": (0.05, 10.0),
+                  "exit_apron": (0.0, 10.0), "apron_half_width": (0.05, 5.0),
                   "slope_max_deg": (0.0, 30.0),
                   "turn_max_deg": (0.0, 90.0), "wall_thickness": (0.001, 1.0), "base_angles": (0, 360),
                   "triangle_edge_per_l": (0.5, 2.0), "block_floor": (0.0, 0.9)}

@@ -34,11 +34,12 @@ def test_origins_are_entries_on_the_floor(grid):
 
 
 def test_merged_mesh_and_pieces_and_no_overlap(grid):
-    assert len(grid.mesh.faces) == sum(len(c.mesh.faces) for _, _, c, _ in grid.placed())
+    # the sensing mesh: each inner surface and its exit apron (two triangles)
+    assert len(grid.mesh.faces) == sum(len(c.mesh.faces) + 2 for _, _, c, _ in grid.placed())
     assert len(grid.pieces) == sum(len(c.pieces) for _, _, c, _ in grid.placed())
     boxes = []
-    for _, _, course, origin in grid.placed():
-        v = np.concatenate([p.vertices for p in course.pieces]) - course.entry + origin
+    for _, _, course, origin in grid.placed():  # walls and aprons: no apron reaches under another course
+        v = np.concatenate([p.vertices for p in course.pieces] + [course.apron.vertices]) - course.entry + origin
         boxes.append((v.min(0), v.max(0)))
     for a in range(len(boxes)):
         for b in range(a + 1, len(boxes)):

@@ -43,7 +43,11 @@ def test_usd_round_trip_grid_and_cli(tmp_path, capsys):
     grid = make_grid(("triangle", "gap"), num_rows=2, num_cols=2, num_blocks=2)
     path = tmp_path / "grid.usda"
     export.export_usd(grid, path)
-    assert export.usd_triangle_count(path) == len(grid.mesh.faces)
+    assert export.usd_triangle_count(path) == sum(len(c.mesh.faces) for _, _, c, _ in grid.placed())
+    from pxr import Usd
+    stage = Usd.Stage.Open(str(path))
+    aprons = [p for p in stage.Traverse() if p.GetName() == "exit_apron"]
+    assert len(aprons) == 4  # one floor apron per course
     out = tmp_path / "cli.usda"
     export.main(["--tunnel", "circle", "--band", "high", "--seed", "3", "--num_blocks", "2", "--out", str(out)])
     assert f"{len(make_course('circle', band='high', seed=3, num_blocks=2).mesh.faces)} triangles" in capsys.readouterr().out

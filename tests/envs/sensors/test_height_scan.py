@@ -177,3 +177,27 @@ def test_height_scan_rejects_bad_body_q():
     for body_q in bad:
         with pytest.raises(ValueError, match="body_q"):
             scan.update(body_q)
+
+
+@pytest.mark.parametrize("device", DEVICES)
+def test_height_scan_reads_the_exit_apron(device):
+    """A base 0.125 m before a course's exit (no ray grazes the tube's open end): every scan ray ahead of the exit hits the apron (trimesh: the same
+    height), where the tube alone leaves the front rows reading misses (CourseOptions.exit_apron)."""
+    from squid.tunnels import make_course
+
+    course = make_course("half_circle", band="high", seed=1, num_blocks=3)
+    t = course.centerline.tangents[-1]
+    yaw = np.arctan2(t[1], t[0])
+    base = course.exit - 0.125 * np.array([np.cos(yaw), np.sin(yaw), 0.0]) + [0.0, 0.0, 0.2]
+    poses = np.concatenate([base, quat_from_rpy(0.0, 0.0, yaw)])[None]
+    ahead = np.repeat(np.asarray(GO2_SCAN_POINTS_X) > 0.15, len(GO2_SCAN_POINTS_Y))  # rays >= 0.075 m past the exit
+    for tm, hits_ahead in ((course.sensing_mesh, True), (course.mesh, False)):
+        scan = HeightScanner(to_warp_mesh(tm, device), 1, GO2_SCAN_POINTS_X, GO2_SCAN_POINTS_Y, device=device,
+                             max_dist=MAX_DIST)
+        out = scan.update(body_q_array(poses, device)).numpy().reshape(-1)
+        ref, ambiguous = _reference(tm, poses, -1.0, MAX_DIST)
+        np.testing.assert_allclose(out[~ambiguous[0]], ref[0][~ambiguous[0]], atol=TOL)
+        if hits_ahead:
+            np.testing.assert_allclose(out[ahead], -0.2, atol=TOL)  # the apron, level with the exit's floor
+        else:
+            assert np.all(out[ahead] <= -MAX_DIST + TOL)  # misses: what the experts saw before the apron
