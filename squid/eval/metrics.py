@@ -13,6 +13,9 @@ import numpy as np
 
 REALWORLD_FRACTION = 0.8  # the paper's real-world criterion: at least 80 % of the length without a reset
 MIN_DISTANCE = 0.1  # [m] floor on the travelled distance, so a trial that fails at its spawn stays finite
+# the env's termination reasons that make a trial ``failed``, in the order that names a trial's reason (the
+# Newton protocol and the MuJoCo sim2sim episode both read this one tuple)
+FAILURE_REASONS = ("contact", "orientation", "left_tunnel")
 
 
 def _f(x) -> np.ndarray:

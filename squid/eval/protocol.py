@@ -15,12 +15,12 @@ from dataclasses import dataclass, field
 import numpy as np
 import torch
 
+from squid.eval.metrics import FAILURE_REASONS
 from squid.eval.sections import trial_sections
 from squid.tunnels import BANDS
 
 # sections the protocol owns; the rest (observations, control, init pose, sim) comes from the policy's own run
 PROTOCOL_SECTIONS = ("tunnel", "commands", "termination", "domain_rand")
-FAILURE_REASONS = ("contact", "orientation", "left_tunnel")
 EVAL_NCONMAX, EVAL_NJMAX = 256, 1024  # contact / constraint buffers per world of evaluation envs
 
 

@@ -15,10 +15,9 @@ from dataclasses import dataclass, field
 import mujoco
 import numpy as np
 
+from squid.eval.metrics import FAILURE_REASONS
 from squid.sim2sim.scene import build_scene
 from squid.sim2sim.sensors import DepthCamera, HeightScan, normalize_depth, quat_to_mat
-
-FAILURE_REASONS = ("contact", "orientation", "left_tunnel")
 
 
 def _wrap(a: float) -> float:
