@@ -181,8 +181,9 @@ def test_height_scan_rejects_bad_body_q():
 
 @pytest.mark.parametrize("device", DEVICES)
 def test_height_scan_reads_the_exit_apron(device):
-    """A base 0.125 m before a course's exit (no ray grazes the tube's open end): every scan ray ahead of the exit hits the apron (trimesh: the same
-    height), where the tube alone leaves the front rows reading misses (CourseOptions.exit_apron)."""
+    """A base 0.125 m before a course's exit (no ray grazes the tube's open end): every scan ray ahead of the exit
+    hits the apron (trimesh: the same height), where the tube alone leaves the front rows reading misses
+    (CourseOptions.exit_apron)."""
     from squid.tunnels import make_course
 
     course = make_course("half_circle", band="high", seed=1, num_blocks=3)

@@ -220,8 +220,9 @@ def test_spawn_rolls_to_a_floor_tilted_across_the_tunnel():
     _, t = course.centerline.sample(cfg.tunnel.spawn_s)
     left = np.array([-t[0, 1], t[0, 0], 0.0]) / np.linalg.norm(t[0, :2])
     walk = env.env_origins[0].numpy() - offset  # the walkway point the robot spawns over
-    # (the walkway's offsets lie on a 12.5 mm grid: this one is 0.05 m, float32 either side of it)
-    assert 0.04 < float(np.dot(walk, left)) < 0.25, "the walkway sits on the middle of the tilted floor edge"
+    # the walkway's offsets lie on a 12.5 mm grid and this one is 0.05 m, which float32 origins put either side of
+    # 0.05: the bound allows that rounding (1e-6 m) and no more
+    assert 0.05 - 1e-6 < float(np.dot(walk, left)) < 0.25, "the walkway sits on the middle of the tilted floor edge"
     mid = 0.5 * np.interp(cfg.tunnel.spawn_s, course.centerline.s, course.ceiling_height)
     origins = np.stack([walk + 0.19 * left, walk - 0.19 * left])
     origins[:, 2] = mid
