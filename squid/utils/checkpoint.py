@@ -43,14 +43,16 @@ def set_rng_states(states: dict) -> None:
 
     import numpy as np
 
-    torch.set_rng_state(states["torch"])
+    # a checkpoint loaded with map_location="cuda" holds its generator states on the GPU; torch takes them only
+    # as CPU byte tensors (a CPU run resumed on the GPU stopped here, 2026-12-21)
+    torch.set_rng_state(states["torch"].cpu())
     legacy = {**states["numpy"], "state": {**states["numpy"]["state"]}}
-    legacy["state"]["key"] = legacy["state"]["key"].numpy().astype(np.uint32)
+    legacy["state"]["key"] = legacy["state"]["key"].cpu().numpy().astype(np.uint32)
     np.random.set_state(legacy)
     random.setstate(tuple(tuple(x) if isinstance(x, list) else x for x in states["python"]))
     cuda = states.get("cuda")
     if cuda and torch.cuda.is_available() and torch.cuda.device_count() == len(cuda):
-        torch.cuda.set_rng_state_all(cuda)
+        torch.cuda.set_rng_state_all([state.cpu() for state in cuda])
 
 
 def generator_state(generator) -> dict:
@@ -63,6 +65,6 @@ def generator_state(generator) -> dict:
 def set_generator_state(generator, state: dict) -> None:
     """Restore what ``generator_state`` returned into ``generator``."""
     if isinstance(generator, torch.Generator):
-        generator.set_state(state["torch"])
+        generator.set_state(state["torch"].cpu())  # CPU byte tensor, wherever the checkpoint was loaded
     else:
         generator.bit_generator.state = state["numpy"]
