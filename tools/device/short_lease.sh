@@ -4,7 +4,7 @@
 # The test result goes to the console only: campaign.sh already returns the most files a call can bring back.
 # BUDGET and HARD_LIMIT count from this script's start: the test's time (up to TEST_TIMEOUT, longer on a machine
 # whose kernels are cold) comes off both, so the call ends inside its 600 s (2026-12-21: a 100 s test plus a
-# 560 s leg ran past the call's limit and brought back no checkpoint).
+# 560 s leg ran past the call's limit and brought back none of the leg's checkpoints).
 # Usage (with part03, .device/bin and .device/warp_cache.tgz carried):
 #   SQUID_PARTS=4 bash .device/stage.sh && HARD_LIMIT=540 bash tools/device/short_lease.sh 420
 set -u
