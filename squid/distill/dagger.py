@@ -278,11 +278,11 @@ class DAgger:
         return state
 
     def set_rng_state(self, state: dict) -> None:
-        """Restore ``rng_state`` (generator states must be CPU byte tensors, wherever the checkpoint was loaded)."""
-        self.generator.set_state(state["generator"].cpu())
-        self.sample_generator.set_state(state["sample_generator"].cpu())
+        """Restore ``rng_state``."""
+        self.generator.set_state(state["generator"])
+        self.sample_generator.set_state(state["sample_generator"])
         if self.depth_augmentation is not None and "depth_augmentation" in state:
-            self.depth_augmentation.generator.set_state(state["depth_augmentation"].cpu())
+            self.depth_augmentation.generator.set_state(state["depth_augmentation"])
 
     def save(self) -> dict:
         """Return the student's, the optimiser's and beta's state (the buffer is not saved: it refills in iterations)."""

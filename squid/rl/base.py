@@ -21,7 +21,7 @@ import time
 
 import torch
 
-from squid.utils.checkpoint import atomic_torch_save, rng_states, set_rng_states
+from squid.utils.checkpoint import atomic_torch_save, rng_states, set_rng_states, states_on_cpu
 
 
 class NonFiniteLoss(RuntimeError):
@@ -212,7 +212,7 @@ class RunnerBase:
             env.set_exact_state(exact)
         elif exact is not None:
             print(f"[{self.tag}] the checkpoint's env state is of another env config or env count: envs start fresh")
-        rng = infos.get("rng")
+        rng = states_on_cpu(infos.get("rng"))  # the checkpoint may have been read onto the GPU
         if rng:
             set_rng_states(rng["global"])
             if rng.get("env") is not None and hasattr(env, "set_rng_state"):

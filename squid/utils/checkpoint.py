@@ -20,6 +20,21 @@ def atomic_torch_save(obj, path: str) -> None:
 
 
 # ------------------------------------------------------------------------------------------------ RNG states
+def states_on_cpu(states):
+    """Return ``states`` (nested dicts, lists and tuples) with every tensor on the CPU.
+
+    Generator states are restored only from CPU byte tensors, and a checkpoint read with ``map_location="cuda"``
+    holds them on the GPU (every resume of a CPU-trained checkpoint on the GPU stopped there, 2026-12-21).
+    """
+    if isinstance(states, torch.Tensor):
+        return states.cpu()
+    if isinstance(states, dict):
+        return {k: states_on_cpu(v) for k, v in states.items()}
+    if isinstance(states, (list, tuple)):
+        return type(states)(states_on_cpu(v) for v in states)
+    return states
+
+
 def rng_states() -> dict:
     """Return the global generators' states: torch (CPU and every CUDA device), numpy's legacy global, python's.
 
@@ -43,16 +58,14 @@ def set_rng_states(states: dict) -> None:
 
     import numpy as np
 
-    # a checkpoint loaded with map_location="cuda" holds its generator states on the GPU; torch takes them only
-    # as CPU byte tensors (a CPU run resumed on the GPU stopped here, 2026-12-21)
-    torch.set_rng_state(states["torch"].cpu())
+    torch.set_rng_state(states["torch"])
     legacy = {**states["numpy"], "state": {**states["numpy"]["state"]}}
-    legacy["state"]["key"] = legacy["state"]["key"].cpu().numpy().astype(np.uint32)
+    legacy["state"]["key"] = legacy["state"]["key"].numpy().astype(np.uint32)
     np.random.set_state(legacy)
     random.setstate(tuple(tuple(x) if isinstance(x, list) else x for x in states["python"]))
     cuda = states.get("cuda")
     if cuda and torch.cuda.is_available() and torch.cuda.device_count() == len(cuda):
-        torch.cuda.set_rng_state_all([state.cpu() for state in cuda])
+        torch.cuda.set_rng_state_all(cuda)
 
 
 def generator_state(generator) -> dict:
@@ -65,6 +78,6 @@ def generator_state(generator) -> dict:
 def set_generator_state(generator, state: dict) -> None:
     """Restore what ``generator_state`` returned into ``generator``."""
     if isinstance(generator, torch.Generator):
-        generator.set_state(state["torch"].cpu())  # CPU byte tensor, wherever the checkpoint was loaded
+        generator.set_state(state["torch"])
     else:
         generator.bit_generator.state = state["numpy"]

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 import torch
 
-from squid.utils.checkpoint import generator_state, rng_states, set_generator_state, set_rng_states
+from squid.utils.checkpoint import generator_state, rng_states, set_generator_state, set_rng_states, states_on_cpu
 
 
 def _draws() -> tuple:
@@ -44,12 +44,22 @@ def test_generator_states_round_trip_through_a_checkpoint():
 @pytest.mark.skipif(not torch.cuda.is_available(), reason="needs CUDA")
 def test_states_of_a_checkpoint_loaded_onto_the_gpu_restore():
     """A CPU run's checkpoint resumed on the GPU is loaded with map_location="cuda": its byte-tensor states land
-    on the GPU, and torch's set_state takes CPU byte tensors only (the resumes of 2026-12-21 stopped there)."""
+    on the GPU, and torch's set_state takes CPU byte tensors only (the resumes of 2026-12-21 stopped there);
+    the runner's resume passes them through ``states_on_cpu`` first."""
     g = torch.Generator().manual_seed(5)
-    saved = _through_file({"global": rng_states(), "g": generator_state(g)}, map_location="cuda")
-    assert saved["global"]["torch"].is_cuda
+    loaded = _through_file({"global": rng_states(), "g": generator_state(g)}, map_location="cuda")
+    assert loaded["global"]["torch"].is_cuda
+    saved = states_on_cpu(loaded)
     expected = (_draws(), torch.rand(2, generator=g))
     set_rng_states(saved["global"])
     set_generator_state(g, saved["g"])
     assert _draws() == expected[0]
     assert torch.equal(torch.rand(2, generator=g), expected[1])
+
+
+def test_states_on_cpu_keeps_the_tree():
+    """Dicts, lists, tuples and non-tensor leaves come back as they were (python's random state is a tuple)."""
+    states = {"a": torch.arange(3), "b": [torch.ones(2), 4], "c": (1, (2, 3)), "d": None}
+    out = states_on_cpu(states)
+    assert set(out) == set(states) and isinstance(out["b"], list) and out["c"] == (1, (2, 3)) and out["d"] is None
+    assert torch.equal(out["a"], states["a"]) and torch.equal(out["b"][0], states["b"][0]) and out["b"][1] == 4
