@@ -1,0 +1,33 @@
+#!/usr/bin/env bash
+# The end of a lease: the protocol's evaluation of what the lease trained, on both trial seeds, in one call.
+# One process per seed x tunnel class for the policies that see every class (the student and, once trained,
+# V-RL), one per seed for each expert named in EXPERT_CLASSES (those whose checkpoints moved this lease), and
+# the student's real-world scenarios (seed 0). All run at once: evaluation is launch-bound, so concurrent
+# processes share the GPU well (2026-12-17: 67-79 s per class, four at once).
+# Brings back one tarball of result folders and logs; merge them here with `python -m squid.eval.merge`.
+# Usage: bash tools/device/eval_all.sh   (SEEDS, EXPERT_CLASSES, TRIALS, EVAL_TIMEOUT, SCENARIOS=0 to skip)
+set -u
+source tools/device/common.sh
+name=${NAME:-gpu_$(date +%Y-%m-%d)}
+mkdir -p /tmp/results
+learned="student=$(latest_run squid_student)"
+[ -n "$(latest_run squid_vrl)" ] && learned="$learned vrl=$(latest_run squid_vrl)"
+evaluate() {  # evaluate NAME ARGS...: one evaluate.py process in the background, its log beside its results
+  local n=$1; shift
+  timeout ${EVAL_TIMEOUT:-420} python3 squid/scripts/evaluate.py "$@" --device ${DEVICE:-cuda:0} --name "$n" \
+    --out_root /tmp/results > "$SQUID_LOGS_DIR/eval_$n.log" 2>&1 &
+}
+for s in ${SEEDS:-0 1}; do
+  for c in circle triangle half_circle gap; do
+    evaluate ${name}_seed${s}_learned_$c --policies $learned --classes $c --trials ${TRIALS:-50} --seed $s
+  done
+  for c in ${EXPERT_CLASSES:-triangle}; do
+    evaluate ${name}_seed${s}_expert_$c --policies $c=$(latest_run squid_$c) --classes $c --trials ${TRIALS:-50} --seed $s
+  done
+done
+[ "${SCENARIOS:-1}" = 1 ] && evaluate ${name}_scenarios --policies $learned --scenarios all --trials 10
+wait
+for f in "$SQUID_LOGS_DIR"/eval_${name}_*.log; do echo "== $(basename $f)"; tail -n 2 "$f"; done
+cp "$SQUID_LOGS_DIR"/eval_${name}_*.log /tmp/results/ 2>/dev/null
+tar -C /tmp -czf "$OUT/results.tgz" results
+ls -la "$OUT"
