@@ -6,6 +6,10 @@ courses and each env's draws depend on the whole layout (a grid of one band hold
 shows the requested band.
 
     python benchmarks/failure_poses.py logs/squid_triangle/<run> --tunnel_class triangle --band low --trials 50 --seed 0
+
+``--trace medium:4`` also prints, every ``--trace_every`` steps of the first ``--trace_steps``, the first trial on
+that band's course: what the policy is told (commanded forward speed, yaw rate) and what it does (forward
+velocity, base clearance, roll, pitch, action size, feet in contact, progress), to see how a stall begins.
 """
 
 import argparse
@@ -27,6 +31,9 @@ def main() -> None:
     p.add_argument("--trials", type=int, default=50)
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--device", default="cpu")
+    p.add_argument("--trace", default="", help="BAND:COURSE, e.g. medium:4: a per-step table of its first trial")
+    p.add_argument("--trace_steps", type=int, default=150)
+    p.add_argument("--trace_every", type=int, default=5)
     a = p.parse_args()
     from squid.eval.policies import load_policy_run, make_kind
     from squid.eval.protocol import Protocol, build_env, eval_env_cfg, make_layout, start_trials
@@ -40,11 +47,15 @@ def main() -> None:
     actor, obs = kind.build(env), env.get_observations()
     labels = env.scene.shape_body_labels
     end, why, pose = np.full(n, -1), [""] * n, [""] * n
+    traced, trace = trace_index(a.trace, lay), []
     with torch.inference_mode():
         for k in range(int(env.max_episode_length) + 1):
             floor, ceil, g = env.floor_clearance.clone(), env.ceiling_clearance.clone(), env.projected_gravity.clone()
             best = env.progress.clone()
-            obs, _, dones, _ = env.step(actor(obs))
+            act = actor(obs)
+            if traced is not None and k < a.trace_steps and k % a.trace_every == 0:
+                trace.append(trace_row(env, traced, k, act))
+            obs, _, dones, _ = env.step(act)
             force = torch.linalg.vector_norm(env.contact_forces, dim=-1) * env.body_term_shapes
             for i in torch.nonzero(dones & torch.as_tensor(end < 0, device=dones.device)).flatten().tolist():
                 end[i] = k
@@ -67,6 +78,33 @@ def main() -> None:
         # force is jammed, one without any such contact chose to stand
         detail = pose[i] if why[i] != "success" else "| | | | | |"
         print(f"| {lay.bands[lay.row[i]]} | {lay.trial[i]} | {lay.col[i]} | {end[i]} | {why[i]} | {detail} |")
+    if traced is not None:
+        print(f"\ntrace of trial {lay.trial[traced]} ({a.trace}), ended at step {end[traced]} by {why[traced]}")
+        print("| step | cmd vx [m/s] | cmd yaw [rad/s] | vx [m/s] | floor clr [m] | roll [deg] | pitch [deg] "
+              "| abs action mean | feet down | progress [m] |")
+        print("|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
+        print("\n".join(trace))
+
+
+def trace_index(spec: str, lay) -> int | None:
+    """Return the env index of the first trial on ``BAND:COURSE`` (None for an empty spec)."""
+    if not spec:
+        return None
+    band, col = spec.split(":")
+    hits = [i for i in range(len(lay.row)) if lay.bands[lay.row[i]] == band and lay.col[i] == int(col)]
+    if not hits:
+        raise SystemExit(f"--trace {spec}: no trial on band {band!r} course {col} (bands {sorted(set(lay.bands))})")
+    return hits[0]
+
+
+def trace_row(env, i: int, k: int, act: torch.Tensor) -> str:
+    """One row of the trace table for env ``i`` before step ``k`` (``act``: the actions about to be applied)."""
+    g = env.projected_gravity[i]
+    roll = math.degrees(math.atan2(float(g[1]), -float(g[2])))
+    pitch = math.degrees(math.asin(max(-1.0, min(1.0, float(g[0])))))
+    return (f"| {k} | {float(env.commands[i, 0]):.2f} | {float(env.commands[i, 2]):.2f} | "
+            f"{float(env.base_lin_vel[i, 0]):.2f} | {float(env.floor_clearance[i]):.3f} | {roll:.0f} | {pitch:.0f} | "
+            f"{float(act[i].abs().mean()):.2f} | {int(env.foot_contact[i].sum())} | {float(env.progress[i]):.2f} |")
 
 
 if __name__ == "__main__":
