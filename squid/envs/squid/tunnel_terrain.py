@@ -127,13 +127,17 @@ class TunnelTerrain:
     def spawn_cells(self, spawn_s: float, max_height: float) -> dict[str, torch.Tensor]:
         """Return per-cell spawn tensors (rows, cols, ...): walkway point, tangent, roll, mid-stance floor, height.
 
-        The spawn sits at the resampled walkway point nearest ``spawn_s`` [m]; its height above the floor is
-        ``max_height`` [m], lowered to leave 0.08 m under the ceiling.
+        The spawn sits at the resampled walkway point nearest ``spawn_s`` [m]; its height above the mid-stance
+        floor is ``max_height`` [m], lowered to leave 0.08 m under the ceiling over that floor.
         """
         k = torch.argmin(torch.abs(self.cl_s - spawn_s), dim=-1, keepdim=True)  # (R, C, 1)
         pick = lambda a: torch.gather(a, 2, k).squeeze(-1)  # noqa: E731
         pick3 = lambda a: torch.gather(a, 2, k.unsqueeze(-1).expand(-1, -1, 1, 3)).squeeze(2)  # noqa: E731
-        room = pick(self.cl_ceiling) - pick(self.cl_floor)
+        # room over the mid-stance floor the base stands on, not over the higher foothold: on a floor tilted ~40 deg
+        # (a triangle rotated 40-44 deg) the higher foothold lies 0.17 m above the mid-stance floor, and measuring
+        # from it spawned the Go2 0.22 m above its floor in the default pose, feet in the floor; it stood there
+        # for the whole episode (docs/RESULTS.md, session 16). Level floors have the two equal.
+        room = pick(self.cl_ceiling) - pick(self.cl_floor_mid)
         return {"point": pick3(self.cl_points), "tangent": pick3(self.cl_tangents), "roll": pick(self.cl_roll),
                 "floor": pick(self.cl_floor_mid), "height": torch.clamp(room - 0.08, max=max_height)}
 

@@ -233,6 +233,17 @@ def test_spawn_rolls_to_a_floor_tilted_across_the_tunnel():
     assert abs(float(env.spawn_roll[0]) - expected) < 0.03
     gravity_y = float(env.projected_gravity[0, 1])
     assert abs(gravity_y + np.sin(expected)) < 0.05, "the base is rolled at spawn (left side up: g_y = -sin roll)"
+    # the spawn height is measured over the mid-stance floor (between the footholds, or the centre floor if
+    # higher), not over the higher foothold, which lies ~0.09 m above it here: measured from that one the Go2
+    # spawned 0.11 m above its floor with its feet in the floor and stood still (docs/RESULTS.md, session 16)
+    up = walk.copy()
+    up[2] = mid
+    loc, _, _ = course.mesh.ray.intersects_location(up[None], np.array([[0.0, 0.0, 1.0]]))
+    centre = np.interp(cfg.tunnel.spawn_s, course.centerline.s, course.floor_height)
+    floor_mid = max(centre, 0.5 * (z[0] + z[1]))
+    room = min(loc[:, 2]) - floor_mid
+    assert room - 0.08 < cfg.tunnel.spawn_height, "the ceiling lowers this spawn (the case the rule is for)"
+    assert abs(float(env.spawn_height[0]) - (room - 0.08)) < 0.01
     for _ in range(10):
         env.step(torch.zeros(1, env.num_actions))
     assert torch.isfinite(env.base_pos).all()
