@@ -88,13 +88,21 @@ def _merged_meta(folders: list[str], trials: dict[str, np.ndarray], name: str) -
     return meta
 
 
+def _drop_cells(part: dict[str, np.ndarray], cells: set) -> dict[str, np.ndarray]:
+    """Return ``part`` without the trials whose (policy, class, band) is in ``cells``."""
+    keep = np.array([key not in cells for key in zip(*(part[k].tolist() for k in STR_FIELDS))], dtype=bool)
+    return {k: v[keep] for k, v in part.items()}
+
+
 def merge(folders: list[str], out_dir: str, name: str | None = None, ablations: list[str] | None = None,
-          seed: int | None = None) -> dict[str, str]:
+          seed: int | None = None, replace: bool = False) -> dict[str, str]:
     """Write one report over the trials of every result folder into ``out_dir``; return its paths.
 
     Raises ValueError when a folder has no trials.csv (or no trials) or repeats a (policy, class, band, trial)
-    already seen. ``ablations`` defaults to the labels in the sources' common "ablations" line, ``seed`` (of the
-    bootstrap intervals) to their common "seed" line, else 0; ``name`` to the name of ``out_dir``.
+    already seen. With ``replace`` a later folder's cells (policy, class, band) replace those cells of earlier
+    folders instead, whole (a class re-evaluated after a protocol change). ``ablations`` defaults to the labels in
+    the sources' common "ablations" line, ``seed`` (of the bootstrap intervals) to their common "seed" line, else
+    0; ``name`` to the name of ``out_dir``.
     """
     if not folders:
         raise ValueError("merge needs at least one result folder")
@@ -106,11 +114,16 @@ def merge(folders: list[str], out_dir: str, name: str | None = None, ablations: 
         part = read_trials(path)
         if not part:
             raise ValueError(f"{folder}: trials.csv holds no trials")
+        if replace:
+            cells = set(zip(*(part[k].tolist() for k in STR_FIELDS)))
+            parts = [_drop_cells(p, cells) for p in parts]
+            seen = {key: f for key, f in seen.items() if key[:3] not in cells}
         for key in zip(*(part[k].tolist() for k in KEY_FIELDS)):
             if key in seen:
                 raise ValueError(f"{folder}: trial {key} (policy, class, band, trial) already in {seen[key]}")
             seen[key] = folder
         parts.append(part)
+    parts = [p for p in parts if len(p["policy"])]
     if any(set(p) != set(parts[0]) for p in parts):
         raise ValueError(f"trials.csv columns differ between {folders}")
     trials = concat(parts)
@@ -130,8 +143,10 @@ def main(argv: list[str] | None = None) -> dict[str, str]:
     p.add_argument("--name", default=None, help="report name (default: the name of --out)")
     p.add_argument("--ablations", nargs="*", default=None, help="ablation labels (default: from the sources' meta)")
     p.add_argument("--seed", type=int, default=None, help="bootstrap seed (default: the sources' seed, else 0)")
+    p.add_argument("--replace", action="store_true",
+                   help="a later folder's (policy, class, band) cells replace those of earlier folders")
     args = p.parse_args(argv)
-    paths = merge(args.folders, args.out, args.name, args.ablations, args.seed)
+    paths = merge(args.folders, args.out, args.name, args.ablations, args.seed, args.replace)
     for k, v in paths.items():
         print(f"[merge] {k}: {v}")
     return paths

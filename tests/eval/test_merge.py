@@ -75,6 +75,22 @@ def test_duplicate_trials_name_the_folder(tmp_path, folders):
         merge(folders + [str(dup)], str(tmp_path / "merged"))
 
 
+def test_replace_takes_a_later_folders_cells_whole(tmp_path, folders):
+    """--replace: the circle cells re-evaluated (policy a only) replace a's circle trials; b's circle ones stay."""
+    t = _trials("circle")
+    a = t["policy"] == "a"
+    redo = {k: v[a] for k, v in t.items()}
+    redo["success"] = np.array([0, 0, 0], bool)
+    write_report(str(tmp_path / "redo"), redo, {"name": "redo", "seed": 3})
+    paths = merge(folders + [str(tmp_path / "redo")], str(tmp_path / "merged"), replace=True)
+    back = read_trials(paths["trials"])
+    cell = (back["policy"] == "a") & (back["tunnel_class"] == "circle")
+    assert cell.sum() == 3 and not back["success"][cell].any(), "a's circle trials are the re-evaluated ones"
+    assert len(back["policy"]) == 12, "nothing else dropped: b's circle and both gap cells are kept"
+    with pytest.raises(ValueError, match="already in"):  # without --replace the repeat is refused
+        merge(folders + [str(tmp_path / "redo")], str(tmp_path / "merged2"))
+
+
 def test_folder_without_trials_is_refused(tmp_path, folders):
     (tmp_path / "empty").mkdir()
     with pytest.raises(ValueError, match="empty: no trials.csv"):
