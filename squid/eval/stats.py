@@ -18,7 +18,11 @@ def wilson(successes: int, n: int, z: float = Z95) -> tuple[float, float]:
     p, z2 = successes / n, z * z
     centre = (p + z2 / (2 * n)) / (1 + z2 / n)
     half = z / (1 + z2 / n) * math.sqrt(p * (1 - p) / n + z2 / (4 * n * n))
-    return max(0.0, centre - half), min(1.0, centre + half)
+    # at 0 / n and n / n the bound is the rate itself, exactly: rounding left 10 / 10's upper bound 1e-16 below
+    # 1, a negative error bar that matplotlib refuses (a scenario figure failed on it)
+    lo = 0.0 if successes == 0 else max(0.0, centre - half)
+    hi = 1.0 if successes == n else min(1.0, centre + half)
+    return lo, hi
 
 
 def bootstrap_mean(values, seed: int = 0, resamples: int = 2000, level: float = 0.95) -> tuple[float, float, float]:

@@ -22,6 +22,8 @@ def test_wilson_edges():
     assert lo == 0.0 and hi == pytest.approx(0.2775, abs=1e-4)  # the textbook 0/10 upper bound
     lo, hi = wilson(10, 10)
     assert hi == pytest.approx(1.0) and lo == pytest.approx(1 - 0.2775, abs=1e-4)
+    for n in (7, 10, 30, 150, 600):  # exact, not within rounding: error bars of p - lo and hi - p stay >= 0
+        assert wilson(n, n)[1] == 1.0 and wilson(0, n)[0] == 0.0, n
     assert all(math.isnan(v) for v in wilson(0, 0))
     with pytest.raises(ValueError):
         wilson(3, 2)
