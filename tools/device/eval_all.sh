@@ -5,13 +5,14 @@
 # the student's real-world scenarios (seed 0). All run at once: evaluation is launch-bound, so concurrent
 # processes share the GPU well (2026-12-17: 67-79 s per class, four at once).
 # Brings back one tarball of result folders and logs; merge them here with `python -m squid.eval.merge`.
-# Usage: bash tools/device/eval_all.sh   (SEEDS, EXPERT_CLASSES, TRIALS, EVAL_TIMEOUT, SCENARIOS=0 to skip)
+# Usage: bash tools/device/eval_all.sh   (SEEDS, EXPERT_CLASSES, TRIALS, EVAL_TIMEOUT, SCENARIOS=0, VRL=0 to skip)
 set -u
 source tools/device/common.sh
 name=${NAME:-gpu_$(date +%Y-%m-%d)}
 mkdir -p /tmp/results
 learned="student=$(latest_run squid_student)"
-[ -n "$(latest_run squid_vrl)" ] && learned="$learned vrl=$(latest_run squid_vrl)"
+# VRL=0 leaves V-RL out (when the lease did not train it, its last evaluation stands)
+[ "${VRL:-1}" = 1 ] && [ -n "$(latest_run squid_vrl)" ] && learned="$learned vrl=$(latest_run squid_vrl)"
 evaluate() {  # evaluate NAME ARGS...: one evaluate.py process in the background, its log beside its results
   local n=$1; shift
   timeout ${EVAL_TIMEOUT:-420} python3 squid/scripts/evaluate.py "$@" --device ${DEVICE:-cuda:0} --name "$n" \
