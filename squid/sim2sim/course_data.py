@@ -47,7 +47,7 @@ class CourseData:
         """Return the spawn (``TunnelTerrain.spawn_cells`` and ``TunnelRobot._spawn_position/_rotation``)."""
         k = int(np.argmin(np.abs(self.s - spawn_s)))
         t, roll, floor = self.tangents[k], float(self.roll[k]), float(self.floor_mid[k])
-        height = min(float(self.ceiling[k] - self.floor[k]) - 0.08, max_height)
+        height = min(float(self.ceiling[k]) - floor - 0.08, max_height)  # room over the mid-stance floor
         yaw = float(np.arctan2(t[1], t[0]))
         side = -np.sin(roll) * height
         pos = self.points[k].copy()

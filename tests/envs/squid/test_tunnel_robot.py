@@ -244,6 +244,13 @@ def test_spawn_rolls_to_a_floor_tilted_across_the_tunnel():
     room = min(loc[:, 2]) - floor_mid
     assert room - 0.08 < cfg.tunnel.spawn_height, "the ceiling lowers this spawn (the case the rule is for)"
     assert abs(float(env.spawn_height[0]) - (room - 0.08)) < 0.01
+    # the MuJoCo sim-to-sim check places its robot with its own mirror of the spawn (trimesh casts): the same
+    # base pose relative to the course entry
+    from squid.sim2sim.course_data import course_data
+
+    mirror = course_data(course).spawn(cfg.tunnel.spawn_s, cfg.tunnel.spawn_height)
+    base = env.base_pos[0].numpy() - (env.terrain.grid.origins[0, 0] - course.entry) - course.entry
+    np.testing.assert_allclose(mirror["pos"], base, atol=0.01)
     for _ in range(10):
         env.step(torch.zeros(1, env.num_actions))
     assert torch.isfinite(env.base_pos).all()
