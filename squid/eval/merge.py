@@ -21,7 +21,7 @@ STR_FIELDS = ("policy", "tunnel_class", "band")  # a cell of the report
 TEXT_FIELDS = STR_FIELDS + ("section",)
 INT_FIELDS = ("trial", "col", "reason", "num_blocks", "steps")  # reason: failure code (REASON_NAMES index)
 BOOL_FIELDS = ("success", "failed", "timeout", "truncated", "passable")  # written as 0/1
-KEY_FIELDS = ("policy", "tunnel_class", "band", "trial")  # identifies a trial across folders
+KEY_FIELDS = STR_FIELDS + ("trial",)  # identifies a trial across folders; its cell is key[:len(STR_FIELDS)]
 
 
 def _column(name: str, values: list[str]) -> np.ndarray:
@@ -117,7 +117,7 @@ def merge(folders: list[str], out_dir: str, name: str | None = None, ablations: 
         if replace:
             cells = set(zip(*(part[k].tolist() for k in STR_FIELDS)))
             parts = [_drop_cells(p, cells) for p in parts]
-            seen = {key: f for key, f in seen.items() if key[:3] not in cells}
+            seen = {key: f for key, f in seen.items() if key[:len(STR_FIELDS)] not in cells}
         for key in zip(*(part[k].tolist() for k in KEY_FIELDS)):
             if key in seen:
                 raise ValueError(f"{folder}: trial {key} (policy, class, band, trial) already in {seen[key]}")
