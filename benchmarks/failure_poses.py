@@ -62,8 +62,7 @@ def main() -> None:
                 why[i] = ",".join(r for r, v in env.termination_reasons.items() if bool(v[i])) or \
                     ("success" if bool(env.success_buf[i]) else "timeout")
                 j = int(torch.argmax(force[i]))
-                roll = math.degrees(math.atan2(float(g[i, 1]), -float(g[i, 2])))
-                pitch = math.degrees(math.asin(max(-1.0, min(1.0, float(g[i, 0])))))
+                roll, pitch = roll_pitch_deg(g[i])
                 pose[i] = (f"{labels[j]} | {float(force[i, j]):.0f} | {float(floor[i]):.3f} | {float(ceil[i]):.3f} | "
                            f"{roll:.0f} | {pitch:.0f} | {float(best[i]):.2f}")
             if (end >= 0).all():
@@ -86,6 +85,13 @@ def main() -> None:
         print("\n".join(trace))
 
 
+def roll_pitch_deg(g: torch.Tensor) -> tuple[float, float]:
+    """Return the base's roll and pitch [deg] (positive pitch = nose down) from its projected gravity ``g`` (3,)."""
+    roll = math.degrees(math.atan2(float(g[1]), -float(g[2])))
+    pitch = math.degrees(math.asin(max(-1.0, min(1.0, float(g[0])))))
+    return roll, pitch
+
+
 def trace_index(spec: str, lay) -> int | None:
     """Return the env index of the first trial on ``BAND:COURSE`` (None for an empty spec)."""
     if not spec:
@@ -99,9 +105,7 @@ def trace_index(spec: str, lay) -> int | None:
 
 def trace_row(env, i: int, k: int, act: torch.Tensor) -> str:
     """One row of the trace table for env ``i`` before step ``k`` (``act``: the actions about to be applied)."""
-    g = env.projected_gravity[i]
-    roll = math.degrees(math.atan2(float(g[1]), -float(g[2])))
-    pitch = math.degrees(math.asin(max(-1.0, min(1.0, float(g[0])))))
+    roll, pitch = roll_pitch_deg(env.projected_gravity[i])
     return (f"| {k} | {float(env.commands[i, 0]):.2f} | {float(env.commands[i, 2]):.2f} | "
             f"{float(env.base_lin_vel[i, 0]):.2f} | {float(env.floor_clearance[i]):.3f} | {roll:.0f} | {pitch:.0f} | "
             f"{float(act[i].abs().mean()):.2f} | {int(env.foot_contact[i].sum())} | {float(env.progress[i]):.2f} |")
