@@ -9,6 +9,13 @@ latest_run() {
     ls "$d"model_*.pt > /dev/null 2>&1 && { echo "${d%/}"; return; }
   done
 }
+# One evaluate.py process in the background, killed after EVAL_TIMEOUT s (the caller's default), its log in
+# $SQUID_LOGS_DIR/eval_LOG.log and its result folder /tmp/results/NAME:   evaluate_bg LOG NAME ARGS...
+evaluate_bg() {
+  local log=$1 n=$2; shift 2
+  timeout ${EVAL_TIMEOUT:-420} python3 squid/scripts/evaluate.py "$@" --device ${DEVICE:-cuda:0} --name "$n" \
+    --out_root /tmp/results > "$SQUID_LOGS_DIR/eval_$log.log" 2>&1 &
+}
 # bring back: the newest checkpoint of each run (one file each) and one tarball of configs, events and logs
 bring_back() {
   local tag=$1; shift

@@ -13,6 +13,7 @@ budget=${1:-240}  # 0: evaluate only
 name=${NAME:-gpu_$(date +%Y-%m-%d)}
 classes="circle triangle half_circle gap"
 mkdir -p /tmp/results
+export EVAL_TIMEOUT=${EVAL_TIMEOUT:-3000}  # evaluate_bg's kill-after: these evaluations share the GPU with a distillation
 teachers="$(latest_run squid_circle) $(latest_run squid_triangle) $(latest_run squid_half_circle) $(latest_run squid_gap)"
 resume=""  # RESUME=1 continues the newest student run (its teachers come from its saved config)
 [ "${RESUME:-0}" = 1 ] && [ -n "$(latest_run squid_student)" ] && resume="--resume --load_run $(basename $(latest_run squid_student))"
@@ -23,8 +24,7 @@ policies="circle=$(latest_run squid_circle) triangle=$(latest_run squid_triangle
 policies="$policies gap=$(latest_run squid_gap) hp=hp:$(latest_run go2_posture)"
 for c in $classes; do
   [ "${EXPERTS:-1}" = 1 ] || break
-  timeout ${EVAL_TIMEOUT:-3000} python3 squid/scripts/evaluate.py --policies $policies --classes $c --trials ${TRIALS:-50} ${EVAL_FLAGS:-} --device ${DEVICE:-cuda:0} \
-    --name ${name}_experts_$c --out_root /tmp/results > "$SQUID_LOGS_DIR/eval_experts_$c.log" 2>&1 &
+  evaluate_bg experts_$c ${name}_experts_$c --policies $policies --classes $c --trials ${TRIALS:-50} ${EVAL_FLAGS:-}
 done
 wait
 grep -E "Learning iteration|time budget|exported|Error|error" "$SQUID_LOGS_DIR/distill.log" | tail -3
@@ -34,8 +34,7 @@ learned="student=$(latest_run squid_student)"
 [ -n "$(latest_run squid_vrl)" ] && learned="$learned vrl=$(latest_run squid_vrl)"
 if [ "${STUDENT:-1}" = 1 ] && [ -n "$(latest_run squid_student)" ]; then
   for c in $classes; do
-    timeout ${EVAL_TIMEOUT:-3000} python3 squid/scripts/evaluate.py --policies $learned --classes $c --trials ${TRIALS:-50} \
-      ${EVAL_FLAGS:-} --device ${DEVICE:-cuda:0} --name ${name}_student_$c --out_root /tmp/results > "$SQUID_LOGS_DIR/eval_student_$c.log" 2>&1 &
+    evaluate_bg student_$c ${name}_student_$c --policies $learned --classes $c --trials ${TRIALS:-50} ${EVAL_FLAGS:-}
   done
   wait
   tail -n 2 "$SQUID_LOGS_DIR"/eval_student_*.log

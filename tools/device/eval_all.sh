@@ -13,11 +13,7 @@ mkdir -p /tmp/results
 learned="student=$(latest_run squid_student)"
 # VRL=0 leaves V-RL out (when the lease did not train it, its last evaluation stands)
 [ "${VRL:-1}" = 1 ] && [ -n "$(latest_run squid_vrl)" ] && learned="$learned vrl=$(latest_run squid_vrl)"
-evaluate() {  # evaluate NAME ARGS...: one evaluate.py process in the background, its log beside its results
-  local n=$1; shift
-  timeout ${EVAL_TIMEOUT:-420} python3 squid/scripts/evaluate.py "$@" --device ${DEVICE:-cuda:0} --name "$n" \
-    --out_root /tmp/results > "$SQUID_LOGS_DIR/eval_$n.log" 2>&1 &
-}
+evaluate() { evaluate_bg "$1" "$@"; }  # evaluate NAME ARGS...: the log is named as the result folder
 for s in ${SEEDS:-0 1}; do
   for c in circle triangle half_circle gap; do
     evaluate ${name}_seed${s}_learned_$c --policies $learned --classes $c --trials ${TRIALS:-50} --seed $s

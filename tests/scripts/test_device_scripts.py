@@ -1,0 +1,124 @@
+"""tools/device's evaluation scripts launch the processes a lease needs, with the names the merge here expects.
+
+The scripts run on the GPU machine only, where a mistake costs a lease; here they run against stub ``python3``
+and ``timeout`` commands that record each call (no evaluation runs), on runs laid out as on the device.
+"""
+
+from __future__ import annotations
+
+import os
+import shutil
+import stat
+import subprocess
+
+import pytest
+
+ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+CLASSES = ("circle", "triangle", "half_circle", "gap")
+
+STUB_PYTHON = """#!/bin/bash
+echo "python3 $*" >> "$STUB_LOG"
+"""
+# timeout [-s SIG] DURATION CMD...: record the duration, run the command
+STUB_TIMEOUT = """#!/bin/bash
+while [[ $1 == -* ]]; do shift 2; done
+echo "timeout $1 ${*:2}" >> "$STUB_LOG"
+shift
+exec "$@"
+"""
+
+
+def _stub(path: str, text: str) -> None:
+    with open(path, "w") as f:
+        f.write(text)
+    os.chmod(path, os.stat(path).st_mode | stat.S_IXUSR)
+
+
+@pytest.fixture
+def device_tree(tmp_path):
+    """A working tree with tools/device, no committed runs, and device-side runs of every experiment."""
+    shutil.copytree(os.path.join(ROOT, "tools", "device"), tmp_path / "tools" / "device")
+    (tmp_path / "logs").mkdir()
+    runs = tmp_path / "squid_logs"
+    for exp in [f"squid_{c}" for c in CLASSES] + ["squid_student", "squid_vrl", "go2_posture"]:
+        for stamp, has_model in (("2026-12-20_10-00-00", True), ("2026-12-22_10-00-00", False)):
+            d = runs / exp / stamp
+            d.mkdir(parents=True)
+            (d / "config.json").write_text("{}")
+            if has_model:  # the newer folder has no checkpoint yet: latest_run must skip it
+                (d / "model_10.pt").write_text("")
+    bin_dir = tmp_path / "bin"
+    bin_dir.mkdir()
+    _stub(str(bin_dir / "python3"), STUB_PYTHON)
+    _stub(str(bin_dir / "timeout"), STUB_TIMEOUT)
+    (tmp_path / "out").mkdir()
+    return tmp_path
+
+
+def _run(tree, script: str, *args: str, **env: str) -> list[str]:
+    log = tree / "calls.txt"
+    e = dict(os.environ, PATH=f"{tree / 'bin'}:{os.environ['PATH']}", STUB_LOG=str(log), OUT=str(tree / "out"),
+             SQUID_LOGS_DIR=str(tree / "squid_logs"), **env)
+    subprocess.run(["bash", f"tools/device/{script}", *args], cwd=tree, env=e, check=True, capture_output=True)
+    # the timeout stub records each launch (its python3 records it again, without the duration)
+    return [line for line in log.read_text().splitlines() if line.startswith("timeout ")
+            and ("evaluate.py" in line or "distill.py" in line)]
+
+
+def _flag(call: str, name: str) -> str:
+    words = call.split()
+    return words[words.index(name) + 1]
+
+
+def test_eval_all_launches_one_evaluation_per_seed_class_and_moved_expert(device_tree):
+    calls = _run(device_tree, "eval_all.sh", SEEDS="0 1", EXPERT_CLASSES="triangle gap", NAME="t", TRIALS="5",
+                 DEVICE="cpu")
+    runs = device_tree / "squid_logs"
+    names = sorted(_flag(c, "--name") for c in calls)
+    expected = sorted([f"t_seed{s}_learned_{c}" for s in (0, 1) for c in CLASSES]
+                      + [f"t_seed{s}_expert_{c}" for s in (0, 1) for c in ("triangle", "gap")] + ["t_scenarios"])
+    assert names == expected
+    for c in calls:
+        assert c.startswith("timeout 420 python3 squid/scripts/evaluate.py")
+        assert _flag(c, "--device") == "cpu" and _flag(c, "--out_root") == "/tmp/results"
+        assert (runs / f"eval_{_flag(c, '--name')}.log").exists()  # each log named as its result folder
+    learned = [c for c in calls if "_learned_" in c]
+    old = "2026-12-20_10-00-00"  # the newest folder that holds a checkpoint
+    assert all(f"student={runs}/squid_student/{old} vrl={runs}/squid_vrl/{old}" in c for c in learned)
+    for c in learned:
+        name = _flag(c, "--name")
+        assert _flag(c, "--classes") == name.rsplit("_learned_", 1)[1]
+        assert _flag(c, "--seed") == name[len("t_seed")] and _flag(c, "--trials") == "5"
+    gap = next(c for c in calls if _flag(c, "--name") == "t_seed1_expert_gap")
+    assert f"--policies gap={runs}/squid_gap/{old} --classes gap" in gap
+    scen = next(c for c in calls if _flag(c, "--name") == "t_scenarios")
+    assert _flag(scen, "--scenarios") == "all" and _flag(scen, "--trials") == "10"
+
+
+def test_eval_all_switches(device_tree):
+    calls = _run(device_tree, "eval_all.sh", SEEDS="1", VRL="0", SCENARIOS="0", NAME="t", EVAL_TIMEOUT="99")
+    assert len(calls) == 5 and not any("vrl=" in c or "--scenarios" in c for c in calls)
+    assert all(c.startswith("timeout 99 ") and _flag(c, "--seed") == "1" for c in calls)
+
+
+def test_distill_eval_keeps_its_log_names_and_timeout(device_tree):
+    calls = _run(device_tree, "distill_eval.sh", "0", NAME="t")  # budget 0: evaluations only, no distillation
+    runs = device_tree / "squid_logs"
+    assert not any("distill.py" in c for c in calls)
+    assert sorted(_flag(c, "--name") for c in calls) == sorted(
+        [f"t_experts_{c}" for c in CLASSES] + [f"t_student_{c}" for c in CLASSES])
+    assert all(c.startswith("timeout 3000 ") for c in calls)
+    for c in CLASSES:
+        assert (runs / f"eval_experts_{c}.log").exists() and (runs / f"eval_student_{c}.log").exists()
+    experts = next(c for c in calls if _flag(c, "--name") == "t_experts_gap")
+    assert "hp=hp:" in experts and "--classes gap" in experts
+
+
+def test_distill_eval_distills_from_the_newest_expert_of_each_class(device_tree):
+    calls = _run(device_tree, "distill_eval.sh", "60", NAME="t", EXPERTS="0", STUDENT="0", RESUME="1")
+    runs = device_tree / "squid_logs"
+    (distill,) = calls
+    teachers = " ".join(f"{runs}/squid_{c}/2026-12-20_10-00-00" for c in CLASSES)
+    assert f"--teachers {teachers} --num_envs 4096" in distill
+    assert "--resume --load_run 2026-12-20_10-00-00" in distill and _flag(distill, "--max_time") == "60"
+    assert distill.startswith("timeout 260 ")  # DISTILL_LIMIT's default: budget + 200 s
