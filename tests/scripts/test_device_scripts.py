@@ -62,7 +62,7 @@ def _run(tree, script: str, *args: str, **env: str) -> list[str]:
     subprocess.run(["bash", f"tools/device/{script}", *args], cwd=tree, env=e, check=True, capture_output=True)
     # the timeout stub records each launch (its python3 records it again, without the duration)
     return [line for line in log.read_text().splitlines() if line.startswith("timeout ")
-            and ("evaluate.py" in line or "distill.py" in line)]
+            and any(s in line for s in ("evaluate.py", "distill.py", "train.py"))]
 
 
 def _flag(call: str, name: str) -> str:
@@ -122,3 +122,15 @@ def test_distill_eval_distills_from_the_newest_expert_of_each_class(device_tree)
     assert f"--teachers {teachers} --num_envs 4096" in distill
     assert "--resume --load_run 2026-12-20_10-00-00" in distill and _flag(distill, "--max_time") == "60"
     assert distill.startswith("timeout 260 ")  # DISTILL_LIMIT's default: budget + 200 s
+
+
+def test_train_resumes_each_task_with_its_own_flags(device_tree):
+    calls = _run(device_tree, "train.sh", "300", TASKS="squid_triangle:8192 squid_vrl:2048", RESUME="1",
+                 FLAGS_squid_triangle="env.tunnel.block_floor=0.85")
+    calls = [c for c in calls if "train.py" in c]
+    tri = next(c for c in calls if "--task=squid_triangle" in c)
+    vrl = next(c for c in calls if "--task=squid_vrl" in c)
+    assert tri.startswith("timeout 500 ") and _flag(tri, "--max_time") == "300" and _flag(tri, "--num_envs") == "8192"
+    assert "--resume --load_run 2026-12-20_10-00-00" in tri and "--resume --load_run 2026-12-20_10-00-00" in vrl
+    assert "env.tunnel.num_cols=16" in tri and "env.tunnel.num_cols=32" in vrl
+    assert "env.tunnel.block_floor=0.85" in tri and "block_floor" not in vrl

@@ -22,6 +22,8 @@ for tn in $tasks; do
   # these literals copy TunnelRobotCfg / MixedCfg / ExpertsCfg .tunnel.num_cols, so keep them in step)
   cols=16; case $task in squid_experts) cols=64;; squid_vrl) cols=32;; esac
   case $task in squid_*) flags="$flags ${TUNNEL_FLAGS-env.tunnel.window_size=0 env.tunnel.num_cols=$cols}";; esac
+  # one task's own flags on top: FLAGS_<task>, e.g. FLAGS_squid_triangle="env.tunnel.block_floor=0.85"
+  task_flags="FLAGS_$task"; flags="$flags ${!task_flags:-}"
   # STEP_GRAPH=False: the torch side of the step eager (tools/device/short_lease.sh, when the CUDA test fails)
   flags="$flags ${STEP_GRAPH:+env.sim.step_graph=$STEP_GRAPH}"
   # the hard limit (default: budget + 200 s, at most 570 s) keeps the call inside the 600 s a call may run when a
