@@ -131,6 +131,10 @@ class TunnelRobotCfg(Go2FlatCfg):
 class TriangleCfg(TunnelRobotCfg):
     class tunnel(TunnelRobotCfg.tunnel):
         tunnel_classes = ["triangle"]
+        # with 0.5 no training course lay wholly in Table II's high band (l 0.30-0.35 m; the top row's first
+        # blocks are medium), which every high-band evaluation course does; 0.85 puts the top row's blocks at
+        # l 0.315-0.35 m (docs/DESIGN.md, deviation 14; since 2026-12-22)
+        block_floor = 0.85
 
 
 class CircleCfg(TunnelRobotCfg):
