@@ -119,17 +119,15 @@ def test_the_triangle_trains_on_whole_high_band_courses():
     """The triangle task's top curriculum row holds courses whose every block is in Table II's high band (l 0.30-
     0.35 m), as every high-band evaluation course is; with the other tasks' block_floor (0.5) none is."""
     from legged_gym_style_configs.squid.tunnel_config import TriangleCfg, TunnelRobotCfg
-    from squid.envs.squid.tunnel_terrain import course_options
-    from squid.tunnels.grid import make_grid
+    from squid.envs.squid.tunnel_terrain import TunnelTerrain
+    from squid.tunnels.classes.triangle import TriangleProfile
 
     tcfg = TriangleCfg().tunnel
-    lo, hi = 0.30, 0.35  # TriangleProfile.table_ii["high"]["l"]
+    lo, hi = TriangleProfile.table_ii["high"]["l"]
     shares = {}
     for floor in (tcfg.block_floor, TunnelRobotCfg().tunnel.block_floor):
         tcfg.block_floor = floor
-        grid = make_grid(tuple(tcfg.tunnel_classes), num_rows=tcfg.num_rows, num_cols=tcfg.num_cols,
-                         num_blocks=tcfg.num_blocks, seed=tcfg.seed, options=course_options(tcfg),
-                         max_difficulty=dict(tcfg.max_difficulty))
-        top = grid.courses[tcfg.num_rows - 1]
+        terrain = TunnelTerrain(tcfg, "cpu")  # the training grid the task builds
+        top = terrain.grid.courses[terrain.num_rows - 1]
         shares[floor] = sum(all(lo <= b["l"] <= hi for b in c.params) for c in top) / len(top)
     assert shares == {0.85: 1.0, 0.5: 0.0}
