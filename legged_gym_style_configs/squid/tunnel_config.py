@@ -51,6 +51,7 @@ class TunnelRobotCfg(Go2FlatCfg):
         # high band 0 -> 10-22 %, low and medium within their intervals; a resumed run keeps the values it saved)
         training_approach = True
         block_floor = 0.5
+        block_floor_by_class = {}  # a class's own block_floor in a mixed grid (MixedCfg: the triangle's 0.85)
         stance_half_width = 0.19  # [m] feet's lateral offset, for the floor height under them at spawn
         contact_gap = 0.01  # [m] contacts are generated within this distance of a wall panel
         panel_friction = 0.5  # [-] = domain_rand.friction_range low end: MuJoCo takes the larger friction of a
@@ -158,6 +159,10 @@ class MixedCfg(TunnelRobotCfg):
     class tunnel(TunnelRobotCfg.tunnel):
         tunnel_classes = ["triangle", "circle", "half_circle", "gap"]
         num_cols = 32  # 8 course variants per class
+        # the triangle columns rise as the triangle expert's own grid (TriangleCfg): with 0.5 the student, V-RL and
+        # squid_experts saw no training course wholly in the triangle's high band (since 2026-12-22; a resumed run
+        # saved before the field existed takes this value)
+        block_floor_by_class = {"triangle": 0.85}
 
 
 class ExpertsCfg(MixedCfg):

@@ -7,7 +7,7 @@ with the entry floor at z = 0. Units are metres.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 import trimesh
@@ -71,12 +71,15 @@ def make_grid(
     spacing: float = 1.0,
     options: CourseOptions | None = None,
     max_difficulty: dict[str, float] | None = None,
+    block_floor_by_class: dict[str, float] | None = None,
 ) -> TunnelGrid:
     """Generate a grid of courses: row i at difficulty d_top i / (rows - 1), or at ``bands[i]``.
 
     Columns cycle over ``tunnel_classes``; ``spacing`` (m) is the free space between courses. ``d_top`` is the
     class's ``DIFFICULTY_MAX`` or, when ``max_difficulty`` names the class, that lower value (training: stop
     the curriculum where the articulated passability study finds the sections impassable).
+    ``block_floor_by_class`` gives a class its own ``CourseOptions.block_floor`` (a mixed grid whose triangle
+    columns rise as the triangle expert's own grid does, while the other classes keep ``options``' floor).
     """
     classes = (tunnel_classes,) if isinstance(tunnel_classes, str) else tuple(tunnel_classes)
     if not classes:
@@ -98,6 +101,16 @@ def make_grid(
         if not isinstance(d_top, (int, float)) or not 0.0 < d_top <= dif.DIFFICULTY_MAX[cls]:
             raise ValueError(f"max_difficulty[{cls!r}]={d_top!r} is outside (0, {dif.DIFFICULTY_MAX[cls]}]")
         top[cls] = float(d_top)
+    base = (options or CourseOptions()).check()
+    class_options = {c: base for c in classes}
+    for cls, floor in (block_floor_by_class or {}).items():
+        check_tunnel_class(cls)
+        if not isinstance(floor, (int, float)):
+            raise ValueError(f"block_floor_by_class[{cls!r}]={floor!r} is not a number")
+        try:
+            class_options[cls] = replace(base, block_floor=float(floor)).check()
+        except ValueError as err:
+            raise ValueError(f"block_floor_by_class[{cls!r}]: {err}") from None
     courses, class_index, difficulty = [], np.zeros((num_rows, num_cols), int), np.full((num_rows, num_cols), np.nan)
     for i in range(num_rows):
         row = []
@@ -106,10 +119,12 @@ def make_grid(
             course_seed = int(np.random.SeedSequence([seed, i, j]).generate_state(1)[0])
             if bands is None:
                 d = top[cls] * (i / (num_rows - 1) if num_rows > 1 else 1.0)
-                row.append(make_course(cls, difficulty=d, seed=course_seed, num_blocks=num_blocks, options=options))
+                row.append(make_course(cls, difficulty=d, seed=course_seed, num_blocks=num_blocks,
+                                       options=class_options[cls]))
                 difficulty[i, j] = d
             else:
-                row.append(make_course(cls, band=bands[i], seed=course_seed, num_blocks=num_blocks, options=options))
+                row.append(make_course(cls, band=bands[i], seed=course_seed, num_blocks=num_blocks,
+                                       options=class_options[cls]))
             class_index[i, j] = TUNNEL_CLASSES.index(cls)
         courses.append(row)
     origins = _layout(courses, spacing)

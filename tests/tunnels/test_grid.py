@@ -6,7 +6,7 @@ import pathlib
 import numpy as np
 import pytest
 
-from squid.tunnels import DIFFICULTY_MAX, TUNNEL_CLASSES, make_grid
+from squid.tunnels import DIFFICULTY_MAX, TUNNEL_CLASSES, CourseOptions, make_course, make_grid
 
 ROWS, COLS, BLOCKS = 3, 4, 2
 
@@ -77,6 +77,24 @@ def test_tunnels_never_import_the_simulator():
 def test_grid_refuses_a_negative_or_nonfinite_spacing(spacing):
     with pytest.raises(ValueError, match="spacing="):
         make_grid(("circle",), num_rows=1, num_cols=2, spacing=spacing)
+
+
+def test_block_floor_by_class_sets_one_class_floor_only():
+    base = CourseOptions(block_floor=0.5)
+    grid = make_grid(("triangle", "circle"), num_rows=3, num_cols=2, num_blocks=3, seed=0, options=base,
+                     block_floor_by_class={"triangle": 0.85})
+    plain = make_grid(("triangle", "circle"), num_rows=3, num_cols=2, num_blocks=3, seed=0, options=base)
+    for i in range(3):
+        d = grid.difficulty[i, 0]
+        seed = int(np.random.SeedSequence([0, i, 0]).generate_state(1)[0])
+        own = make_course("triangle", difficulty=d, seed=seed, num_blocks=3, options=CourseOptions(block_floor=0.85))
+        assert grid.courses[i][0].params == own.params  # the triangle column on its own floor
+        assert grid.courses[i][1].params == plain.courses[i][1].params  # the circle column untouched
+    assert grid.courses[2][0].params != plain.courses[2][0].params
+    with pytest.raises(ValueError, match=r"block_floor_by_class\['triangle'\]: CourseOptions.block_floor=0.95"):
+        make_grid(("triangle",), num_rows=2, num_cols=1, block_floor_by_class={"triangle": 0.95})
+    with pytest.raises(ValueError, match="squircle"):
+        make_grid(("triangle",), num_rows=2, num_cols=1, block_floor_by_class={"squircle": 0.5})
 
 
 def test_max_difficulty_caps_the_top_row_of_a_class_only():

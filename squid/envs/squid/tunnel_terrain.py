@@ -68,6 +68,7 @@ class TunnelTerrain:
                 classes, num_rows=int(tcfg.num_rows), num_cols=int(tcfg.num_cols), num_blocks=int(tcfg.num_blocks),
                 seed=int(tcfg.seed), spacing=float(tcfg.spacing), bands=bands, options=options,
                 max_difficulty=dict(tcfg.max_difficulty or {}),
+                block_floor_by_class=dict(tcfg.block_floor_by_class or {}),
             )
         self.stance_half_width = float(tcfg.stance_half_width)
         self.collision = tcfg.collision

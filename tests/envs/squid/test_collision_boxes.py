@@ -131,3 +131,25 @@ def test_the_triangle_trains_on_whole_high_band_courses():
         top = terrain.grid.courses[terrain.num_rows - 1]
         shares[floor] = sum(all(lo <= b["l"] <= hi for b in c.params) for c in top) / len(top)
     assert shares == {0.85: 1.0, 0.5: 0.0}
+
+
+def test_the_mixed_grid_gives_its_triangle_columns_the_triangle_task_floor():
+    """The student's, V-RL's and squid_experts' grid (MixedCfg): its triangle columns' top row lies wholly in the high
+    band as the triangle expert's does, and its other classes keep the common floor (their courses are those of a
+    grid without the per-class floor)."""
+    from legged_gym_style_configs.squid.tunnel_config import MixedCfg, TriangleCfg
+    from squid.envs.squid.tunnel_terrain import TunnelTerrain
+    from squid.tunnels.classes.triangle import TriangleProfile
+
+    tcfg = MixedCfg().tunnel
+    assert tcfg.block_floor_by_class == {"triangle": TriangleCfg().tunnel.block_floor}
+    lo, hi = TriangleProfile.table_ii["high"]["l"]
+    terrain = TunnelTerrain(tcfg, "cpu")
+    tcfg.block_floor_by_class = {}
+    plain = TunnelTerrain(tcfg, "cpu")
+    top, plain_top = terrain.grid.courses[terrain.num_rows - 1], plain.grid.courses[terrain.num_rows - 1]
+    triangle = [j for j, c in enumerate(top) if c.tunnel_class == "triangle"]
+    assert len(triangle) == len(top) // 4
+    assert all(all(lo <= b["l"] <= hi for b in top[j].params) for j in triangle)
+    assert not any(all(lo <= b["l"] <= hi for b in plain_top[j].params) for j in triangle)
+    assert all(top[j].params == plain_top[j].params for j in range(len(top)) if j not in triangle)
