@@ -69,6 +69,11 @@ class TunnelRobotCfg(Go2FlatCfg):
         max_lateral_error = 1.0  # [m] beyond this from the centerline an env has left its tunnel
         scenario = ""  # a real-world scenario of squid.tunnels.SCENARIOS ("real_circle", "real_triangle",
         # "real_gap"): one row of num_cols copies of its fixed course, num_blocks 1 m segments; "" = procedural
+        # the scenario's segments begin after the band courses' approach (the entry at the class's easiest section,
+        # tapering into the tunnel's mouth), as the real robot walks in from the lab floor; False spawns it inside
+        # the first segment (before 2026-12-22, session 18: that spawn, not the tunnel, failed the circle and the
+        # inclined triangle, docs/DESIGN.md decision 18)
+        scenario_approach = True
 
     class commands(Go2FlatCfg.commands):
         resampling_time = 1.0e9  # [s] one forward speed per episode

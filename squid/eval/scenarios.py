@@ -2,7 +2,8 @@
 
 The courses are ``squid.tunnels.scenarios``: ``real_circle`` (r = 0.20 m), ``real_triangle`` (edge 0.60 m, floor
 inclined 40 deg), ``real_gap`` (0.50 m opening), each of identical 1 m segments laid end to end (``--num_blocks``,
-default 3) between 0.5 m entry and exit passages of the same section. Protocol (paper, Real-World Deployment):
+default 3) after the band courses' approach (an easy entry tapering into the tunnel's mouth) and before an exit
+passage of the segments' section. Protocol (paper, Real-World Deployment):
 10 trials per scenario, a trial succeeds when at least 80 % of the course length is covered before a reset
 (``metrics.realworld_success``, the headline column; the exit criterion is reported beside it). Trials differ in
 their forward-speed command and reset noise (drawn from (seed, trial) as in ``protocol``; the course is fixed),

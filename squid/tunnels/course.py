@@ -184,6 +184,7 @@ def make_fixed_course(
     turns_deg: list[float] | None = None,
     joined: bool | None = None,
     options: CourseOptions | None = None,
+    approach: bool = False,
 ) -> Course:
     """Build a course whose blocks have the given cross-section parameters: nothing is sampled.
 
@@ -194,6 +195,9 @@ def make_fixed_course(
     ``joined`` (default: True when every block has the same cross-section and there is no slope or turn) lays
     the blocks end to end like the real testbed's modular segments: entry | block 1 | ... | block n | exit, no
     passages; otherwise blocks are joined by the usual blending passages and lead-in/out. ``seed`` is recorded.
+    ``approach`` starts the course as a band course starts: the entry at the class's easiest cross-section (with
+    block 1's rotation or flip) and a lead-in tapering into block 1, also when ``joined`` (then entry | lead-in |
+    block 1 | ... | exit: a tunnel mouth after an easy approach instead of a spawn inside block 1's section).
     """
     check_tunnel_class(tunnel_class)
     opt = (options or CourseOptions()).check()
@@ -210,7 +214,8 @@ def make_fixed_course(
     if joined and not uniform:
         raise ValueError("joined=True lays blocks end to end, which needs one cross-section for every block and no "
                          "slope or turn; use joined=False (blending passages) for these block_params")
-    return _assemble(tunnel_class, profiles, pitches, turns, opt, seed, None, None, joined=joined)
+    return _assemble(tunnel_class, profiles, pitches, turns, opt, seed, None, None, joined=joined,
+                     approach=dif.approach_profile(profiles[0]) if approach else None)
 
 
 def _fixed_profile(tunnel_class: str, k: int, params: dict, opt: CourseOptions) -> Profile:
@@ -248,8 +253,10 @@ def _sections(profiles, pitches, turns, opt, joined: bool = False, approach: boo
     n = len(profiles) - o
     if joined:  # modular segments end to end (one cross-section, level, straight): no passages
         out = [("entry", opt.entry_length, 1, 0.0, 0.0, 0.0, 0, 0)]
-        out += [("block", opt.block_length, 1, 0.0, 0.0, 0.0, k, k) for k in range(n)]
-        return out + [("exit", opt.exit_length, 1, 0.0, 0.0, 0.0, n - 1, n - 1)]
+        if o:  # the approach's entry tapers into the first segment
+            out.append(("lead_in", opt.lead_length, opt.passage_segments, 0.0, 0.0, 0.0, 0, o))
+        out += [("block", opt.block_length, 1, 0.0, 0.0, 0.0, k + o, k + o) for k in range(n)]
+        return out + [("exit", opt.exit_length, 1, 0.0, 0.0, 0.0, n - 1 + o, n - 1 + o)]
     out = [("entry", opt.entry_length, 1, 0.0, 0.0, 0.0, 0, 0),
            ("lead_in", opt.lead_length, opt.passage_segments, 0.0, pitches[0], 0.0, 0, o)]
     for k in range(n):

@@ -11,8 +11,11 @@ The testbed (paper, Real-World Deployment) is built of modular 1 m tunnel segmen
   no angle), the project's usual 0.35 m shelves, 0.45 m ceiling and 0.20 m trench.
 
 A scenario course is ``num_segments`` identical straight, level 1 m blocks laid end to end (no blending
-passages: the segments are the same cross-section) between the usual 0.5 m entry and exit passages of the
-same section, so the whole 4 m course (3 segments) is the scenario's tunnel.
+passages: the segments are the same cross-section), after the band courses' approach (the entry passage at the
+class's easiest cross-section and a lead-in tapering into the first segment: the robot walks into the tunnel's
+mouth, as the real one walks in from the lab floor) and before an exit passage of the segments' section.
+``approach=False`` gives the layout before 2026-12-22 (session 18): the entry passage in the segments' section,
+the robot spawned inside it.
 """
 
 from __future__ import annotations
@@ -61,19 +64,27 @@ def scenario_options(options: CourseOptions | None = None) -> CourseOptions:
     return CourseOptions(**{**opt.__dict__, "block_length": SEGMENT_LENGTH})
 
 
-def make_scenario_course(name: str, num_segments: int | None = None, options: CourseOptions | None = None) -> Course:
-    """Return the scenario's course: ``num_segments`` (default: the scenario's) identical 1 m segments."""
+def make_scenario_course(name: str, num_segments: int | None = None, options: CourseOptions | None = None,
+                         approach: bool = True) -> Course:
+    """Return the scenario's course: ``num_segments`` (default: the scenario's) identical 1 m segments.
+
+    ``approach`` (default) puts the band courses' approach before the first segment: the entry at the class's
+    easiest cross-section and a lead-in tapering into the tunnel's mouth, as the real robot walks into the
+    testbed from the lab floor; False spawns the robot inside the first segment's section (the layout before
+    2026-12-22, session 18).
+    """
     sc = get_scenario(name)
     n = sc.num_segments if num_segments is None else num_segments
     if not isinstance(n, int) or not 1 <= n <= 64:
         raise ValueError(f"num_segments={n!r} is outside the allowed range [1, 64]")
-    return make_fixed_course(sc.tunnel_class, [dict(sc.params)] * n, joined=True, options=scenario_options(options))
+    return make_fixed_course(sc.tunnel_class, [dict(sc.params)] * n, joined=True, options=scenario_options(options),
+                             approach=approach)
 
 
 def make_scenario_grid(name: str, num_cols: int = 1, num_segments: int | None = None, spacing: float = 1.0,
-                       options: CourseOptions | None = None) -> TunnelGrid:
+                       options: CourseOptions | None = None, approach: bool = True) -> TunnelGrid:
     """Return a 1 x ``num_cols`` grid of the scenario's course (identical copies: nothing is sampled)."""
     if not isinstance(num_cols, int) or not 1 <= num_cols <= 1000:
         raise ValueError(f"num_cols={num_cols!r} is outside the allowed range [1, 1000]")
-    course = make_scenario_course(name, num_segments, options)
+    course = make_scenario_course(name, num_segments, options, approach=approach)
     return grid_of([[course] * num_cols], spacing)

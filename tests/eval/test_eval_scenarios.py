@@ -61,7 +61,7 @@ def test_scenario_terrain_one_row_of_fixed_courses():
     assert (terrain.num_rows, terrain.num_cols) == (1, 2) and terrain.bands is None
     assert torch.all(terrain.class_index == 0) and torch.all(terrain.band_index == 2)  # triangle, high band
     opt = CourseOptions()
-    np.testing.assert_allclose(terrain.length.numpy(), opt.entry_length + 3.0 + opt.exit_length, rtol=1e-6)
+    np.testing.assert_allclose(terrain.length.numpy(), opt.entry_length + opt.lead_length + 3.0 + opt.exit_length, rtol=1e-6)
     # the walkway moves up the 40 deg floor by w; the uphill foot (w + 0.19 m across) sits (w + 0.19) tan(40) higher
     floor = terrain.cl_floor[0, 0].numpy()
     w = terrain.cl_points[0, 0, :, 1].numpy() - terrain.grid.origins[0, 0][1]  # the course runs along +x
@@ -85,7 +85,7 @@ def test_tiny_scenario_evaluation_end_to_end(tiny_run, tmp_path):
     paths = evaluate(parse_args(argv), on_env=on_env)
     assert [s[0] for s in seen] == ["real_circle", "real_triangle", "real_gap"]
     opt = CourseOptions()
-    length = opt.entry_length + 3.0 + opt.exit_length  # three 1 m segments between the passages
+    length = opt.entry_length + opt.lead_length + 3.0 + opt.exit_length  # the approach, three 1 m segments, the exit
     assert all(s[1:4] == (1, 1, True) and s[4] == pytest.approx(length) for s in seen), seen
     out = tmp_path / "rw"
     for f in ("trials.csv", "results.csv", "results.md", "scenarios.png"):

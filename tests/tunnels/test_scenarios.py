@@ -31,8 +31,9 @@ def _fan(course, rays, s, center_v, angles):
 
 
 def _stations(course):
-    """Arc lengths to measure at: mid and near both ends of every block, and mid entry / exit passage."""
-    s = [0.25, course.length - 0.25]
+    """Arc lengths to measure at: mid and near both ends of every block, and mid exit passage (and mid entry
+    passage when it has the segments' section: a course without the approach)."""
+    s = [course.length - 0.25] + ([0.25] if course.sections[1][0] != "lead_in" else [])
     for b in course.params:
         s += [b["s_start"] + 0.05, 0.5 * (b["s_start"] + b["s_end"]), b["s_end"] - 0.05]
     return s
@@ -44,12 +45,43 @@ def test_segments_are_one_metre_straight_level_and_joined(scenario_courses):
         assert len(course.params) == SCENARIOS[name].num_segments == 3
         for k, b in enumerate(course.params):
             assert b["s_end"] - b["s_start"] == pytest.approx(1.0)
-            assert b["s_start"] == pytest.approx(opt.entry_length + k)  # end to end after the entry passage
+            # end to end after the approach: the entry passage and the lead-in
+            assert b["s_start"] == pytest.approx(opt.entry_length + opt.lead_length + k)
             assert b["slope_deg"] == 0.0 and b["turn_after_deg"] == 0.0
-        assert course.length == pytest.approx(opt.entry_length + 3.0 + opt.exit_length)
+        assert course.length == pytest.approx(opt.entry_length + opt.lead_length + 3.0 + opt.exit_length)
+        assert [n for n, _, _ in course.sections] == ["entry", "lead_in", "block 1", "block 2", "block 3", "exit"]
         np.testing.assert_allclose(course.centerline.points[:, 1:], 0.0, atol=1e-12)  # straight, level, along +x
         np.testing.assert_allclose(course.centerline.tangents, np.tile([1.0, 0.0, 0.0], (len(course.centerline.s), 1)),
                                    atol=1e-12)
+
+
+def test_scenarios_begin_with_the_class_easiest_section_unless_told_not_to(scenario_courses, rays):
+    """The approach (entry at Table I's d = 0 section, with the segments' rotation) before the tunnel's mouth, as the
+    band courses begin; approach=False spawns inside the segments' section (the layout before 2026-12-22)."""
+    cast, _ = rays
+    angles = np.linspace(0, 2 * math.pi, 90, endpoint=False)
+    circle = scenario_courses["real_circle"]
+    dist, _ = _fan(circle, rays, 0.25, 0.24, angles)
+    np.testing.assert_allclose(dist, 0.24, rtol=0.01)  # r_0 = 0.24 m
+    dist, _ = _fan(circle, rays, circle.params[0]["s_start"] + 0.05, 0.20, angles)
+    np.testing.assert_allclose(dist, 0.20, rtol=0.01)  # the mouth: the scenario's section
+    triangle = scenario_courses["real_triangle"]
+    inradius = 0.48 * math.sqrt(3) / (2 * math.sqrt(3))  # l_0 = 0.48 m, edge sqrt(3) l_0
+    dist, _ = _fan(triangle, rays, 0.25, inradius / math.cos(math.radians(40.0)), np.radians(np.arange(0.0, 360.0, 0.25)))
+    assert dist.min() == pytest.approx(inradius, rel=0.005)
+    p, lat, up = _frame(triangle, 0.25)  # the approach keeps the segments' 40 deg floor
+    u = np.linspace(-0.08, 0.20, 29)
+    hits, _ = cast(triangle.mesh, p + u[:, None] * lat + 0.2 * up, -up)
+    assert math.degrees(math.atan(np.polyfit(u, (hits - p) @ up, 1)[0])) == pytest.approx(40.0, abs=0.1)
+    gap = scenario_courses["real_gap"]
+    p, lat, up = _frame(gap, 0.25)
+    u = np.arange(-0.55, 0.55, 0.001)
+    hits, _ = cast(gap.mesh, p + u[:, None] * lat + 0.2 * up, -up)
+    assert (((hits - p) @ up) < -0.1).sum() * 0.001 == pytest.approx(0.10, abs=0.003)  # the narrowest trench
+    inside = make_scenario_course("real_circle", approach=False)
+    assert [n for n, _, _ in inside.sections] == ["entry", "block 1", "block 2", "block 3", "exit"]
+    dist, _ = _fan(inside, rays, 0.25, 0.20, angles)
+    np.testing.assert_allclose(dist, 0.20, rtol=0.01)
 
 
 def test_real_circle_radius_within_one_percent(scenario_courses, rays):
@@ -151,7 +183,7 @@ def test_scenario_grid_one_row_of_identical_courses():
     np.testing.assert_allclose(grid.difficulty, grid.courses[0][0].params[0]["difficulty"])
     opt = CourseOptions()
     assert len(grid.courses[0][0].params) == 2
-    assert grid.courses[0][0].length == pytest.approx(opt.entry_length + 2.0 + opt.exit_length)
+    assert grid.courses[0][0].length == pytest.approx(opt.entry_length + opt.lead_length + 2.0 + opt.exit_length)
     # distinct, non-overlapping cells
     lo = [p.vertices.min(0)[1] for p in grid.pieces]
     assert len(grid.pieces) == 3 * len(grid.courses[0][0].pieces) and np.ptp(lo) > 1.0

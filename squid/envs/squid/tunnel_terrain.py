@@ -62,7 +62,8 @@ class TunnelTerrain:
         if self.scenario:  # a real-world scenario: one row of its fixed course (tunnel_classes, rows, bands unused)
             self.bands = None
             self.grid = make_scenario_grid(self.scenario, num_cols=int(tcfg.num_cols), num_segments=int(tcfg.num_blocks),
-                                           spacing=float(tcfg.spacing), options=options)
+                                           spacing=float(tcfg.spacing), options=options,
+                                           approach=bool(tcfg.scenario_approach))
         else:
             self.grid = make_grid(
                 classes, num_rows=int(tcfg.num_rows), num_cols=int(tcfg.num_cols), num_blocks=int(tcfg.num_blocks),
