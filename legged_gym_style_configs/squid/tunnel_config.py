@@ -60,6 +60,7 @@ class TunnelRobotCfg(Go2FlatCfg):
         spawn_height = 0.34  # [m] base above the floor, lowered where the ceiling is lower
         exit_margin = 0.3  # [m] the course counts as passed when progress reaches length - exit_margin
         max_init_level = 1  # envs start on rows 0..max_init_level
+        curriculum_wrap_min = 0  # envs that pass the top row restart on a random row >= this (legged_gym: 0)
         # the curriculum's top row per class (Table I's d), below DIFFICULTY_MAX where the static articulated
         # passability study (docs/TUNNELS.md) finds no posture that fits: circle r >= 0.17 m (smallest passable
         # 0.169 m), triangle l >= 0.315 m (edge 0.546 m; 0.539 m passes at every rotation). Evaluation bands keep

@@ -223,7 +223,8 @@ class TunnelRobot(LeggedRobot):
         """Move finished envs along the curriculum, then respawn them at their course entries."""
         if self.curriculum_active and self.cfg.tunnel.curriculum:
             frac = self.progress / torch.clamp(self.course_length, min=1e-3)
-            new = update_levels(self.levels, self.success_buf, frac, self.terrain.num_rows)
+            new = update_levels(self.levels, self.success_buf, frac, self.terrain.num_rows,
+                                wrap_min=int(self.cfg.tunnel.curriculum_wrap_min))
             self.levels.copy_(torch.where(mask, new, self.levels))
         self.progress.masked_fill_(mask, 0.0)
         self.collision_count *= ~mask

@@ -1,5 +1,6 @@
 """Curriculum promotion/demotion on synthetic progress, and episode metrics (paper Eq. 2) on hand-made traces."""
 
+import pytest
 import torch
 
 from squid.envs.squid.curriculum import update_levels
@@ -24,6 +25,18 @@ def test_passing_the_top_row_sends_envs_to_a_random_row():
     counts = torch.bincount(new[:400], minlength=4)
     assert counts.sum() == 400 and counts.min() > 60, f"rows after passing the top: {counts.tolist()}"
     assert new[400:].tolist() == [2, 3]
+
+
+def test_wrap_min_keeps_top_row_passers_near_the_top():
+    """With wrap_min = 2 of 4 rows, envs passing the top row land on rows 2 and 3 only, about evenly; a wrap_min
+    outside the rows is refused, naming it."""
+    torch.manual_seed(0)
+    new = update_levels(torch.full((400,), 3), torch.ones(400, dtype=torch.bool), torch.ones(400), num_levels=4,
+                        wrap_min=2)
+    counts = torch.bincount(new, minlength=4)
+    assert counts[:2].tolist() == [0, 0] and counts[2:].min() > 160, f"rows after passing the top: {counts.tolist()}"
+    with pytest.raises(ValueError, match=r"wrap_min=4 is outside the allowed range \[0, 3\]"):
+        update_levels(torch.zeros(2, dtype=torch.long), torch.ones(2, dtype=torch.bool), torch.ones(2), 4, wrap_min=4)
 
 
 def test_episode_figures_are_per_metre_of_the_distance_covered():
