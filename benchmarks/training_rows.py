@@ -1,0 +1,86 @@
+"""How does an expert do on the rows of its own training grid? Run it under the evaluation protocol (deterministic
+actor, no observation noise, no pushes, the protocol's speeds and seeds) on chosen curriculum rows of the grid its
+run trains on (its saved tunnel config: block floor, approach, rows, course variants), and print per row the
+success, failure and time-out rates, the courses' mean block size and where the failed trials ended.
+
+Why: the training log's ``tunnel/<class>/high/success`` averages every row whose top difficulty lies in the band,
+and the rows below the top are mostly easier than the evaluation's band courses (2026-12-22: the triangle's 0.92
+in training against 38 % in the evaluation; rows 4 / 5 of its grid 100 / 42 % here).
+
+    python benchmarks/training_rows.py logs/squid_triangle/2026-12-22_04-46-43 --rows 4 5 --trials 40 --seed 0
+"""
+
+import argparse
+import os
+import sys
+
+import numpy as np
+
+sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+
+
+def row_table(run_path: str, rows: list[int], trials: int, seed: int, device: str = "cpu") -> list[dict]:
+    """Return one dict per row: success / failed / timeout rates, mean main parameter, failed trials' end sections."""
+    from squid.eval.policies import load_policy_run, make_kind
+    from squid.eval.protocol import Protocol, build_env, eval_env_cfg, make_layout, run_episodes, start_trials
+    from squid.eval.sections import trial_sections
+
+    run = load_policy_run(run_path, None)
+    kind = make_kind(run)
+    saved = run.config["env_cfg"]["tunnel"]
+    classes = list(saved["tunnel_classes"])
+    if len(classes) != 1:
+        raise ValueError(f"{run_path} trains on {classes}; this script takes an expert's run (one tunnel class)")
+    num_rows, num_cols = int(saved["num_rows"]), int(saved["num_cols"])
+    bad = [r for r in rows if not 0 <= r < num_rows]
+    if bad:
+        raise ValueError(f"rows {bad} are outside the run's grid, rows 0..{num_rows - 1}")
+    protocol = Protocol(classes=classes, bands=["high"], trials=trials, seed=seed, device=device)
+    layout = make_layout(trials, ["low"] * len(rows), seed, num_cols)  # one layout row per grid row asked
+    cfg = eval_env_cfg(run, kind, classes[0], layout, protocol, len(layout.row))
+    t = cfg.tunnel  # the evaluation's tunnel section with the run's training grid put back
+    for key in ("num_rows", "num_cols", "num_blocks", "block_floor", "block_floor_by_class", "training_approach",
+                "max_difficulty", "seed"):
+        if key in saved:
+            setattr(t, key, saved[key])
+    t.bands = []
+    env = build_env(kind.eval_task(), cfg)
+    grid_rows = np.asarray(rows)[layout.row]
+    start_trials(env, grid_rows, layout.col, layout.speed, seed)
+    rec = run_episodes(env, kind.build(env))
+    courses = env.terrain.grid.courses
+    ends = trial_sections(courses, grid_rows, layout.col, rec["progress"])
+    main = next(iter(k for k in courses[0][0].params[0] if k in ("l", "radius", "gap_width")))
+    out = []
+    for r in rows:
+        m = grid_rows == r
+        lost = ends[m & ~rec["success"]]
+        names, counts = np.unique(lost, return_counts=True)
+        out.append({"row": r, "difficulty": float(env.terrain.grid.difficulty[r, 0]), "trials": int(m.sum()),
+                    "success": float(rec["success"][m].mean()), "failed": float(rec["failed"][m].mean()),
+                    "timeout": float(rec["timeout"][m].mean()), main: float(np.mean([b[main] for c in courses[r]
+                                                                                    for b in c.params])),
+                    "ends": dict(zip(names.tolist(), counts.tolist()))})
+    return out
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("run", help="an expert's run folder or model_<it>.pt")
+    ap.add_argument("--rows", type=int, nargs="+", default=[4, 5])
+    ap.add_argument("--trials", type=int, default=40, help="trials per row (over the row's course variants)")
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--device", default="cpu")
+    a = ap.parse_args()
+    rows = row_table(a.run, a.rows, a.trials, a.seed, a.device)
+    main_key = [k for k in rows[0] if k in ("l", "radius", "gap_width")][0]
+    print(f"| row | d | trials | success | failed | time-out | mean block {main_key} [m] | failed trials ended in |")
+    print("|---|---|---|---|---|---|---|---|")
+    for r in rows:
+        ends = ", ".join(f"{k} {v}" for k, v in r["ends"].items()) or "-"
+        print(f"| {r['row']} | {r['difficulty']:.2f} | {r['trials']} | {100 * r['success']:.0f} % | "
+              f"{100 * r['failed']:.0f} % | {100 * r['timeout']:.0f} % | {r[main_key]:.3f} | {ends} |")
+
+
+if __name__ == "__main__":
+    main()
