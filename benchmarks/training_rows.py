@@ -50,7 +50,7 @@ def row_table(run_path: str, rows: list[int], trials: int, seed: int, device: st
     rec = run_episodes(env, kind.build(env))
     courses = env.terrain.grid.courses
     ends = trial_sections(courses, grid_rows, layout.col, rec["progress"])
-    main = next(iter(k for k in courses[0][0].params[0] if k in ("l", "radius", "gap_width")))
+    size_key = next(k for k in courses[0][0].params[0] if k in ("l", "radius", "gap_width"))
     out = []
     for r in rows:
         m = grid_rows == r
@@ -58,7 +58,7 @@ def row_table(run_path: str, rows: list[int], trials: int, seed: int, device: st
         names, counts = np.unique(lost, return_counts=True)
         out.append({"row": r, "difficulty": float(env.terrain.grid.difficulty[r, 0]), "trials": int(m.sum()),
                     "success": float(rec["success"][m].mean()), "failed": float(rec["failed"][m].mean()),
-                    "timeout": float(rec["timeout"][m].mean()), main: float(np.mean([b[main] for c in courses[r]
+                    "timeout": float(rec["timeout"][m].mean()), size_key: float(np.mean([b[size_key] for c in courses[r]
                                                                                     for b in c.params])),
                     "ends": dict(zip(names.tolist(), counts.tolist()))})
     return out

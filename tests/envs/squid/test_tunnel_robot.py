@@ -207,12 +207,16 @@ def test_class_labels_match_the_courses_in_a_mixed_grid():
 def test_spawn_rolls_to_a_floor_tilted_across_the_tunnel():
     """In the 40-degree real-world triangle the robot spawns rolled to the line joining its two footholds.
 
+    The spawn is inside the scenario's own section (``scenario_approach=False``), where its ceiling also lowers
+    the spawn height; with the approach the robot spawns in the larger approach section of the same tilt.
+
     The footholds +-0.19 m either side of the centreline lie on the 40-degree edge and on the 20-degree edge that
     meets it at the lowest vertex, so the roll is measured independently with trimesh casts at the spawn point.
     """
     from squid.envs.squid.tunnel_robot import TunnelRobot
 
-    cfg = small_tunnel_cfg("squid_triangle", num_envs=1, scenario="real_triangle", num_rows=1, num_blocks=3)
+    cfg = small_tunnel_cfg("squid_triangle", num_envs=1, scenario="real_triangle", num_rows=1, num_blocks=3,
+                           scenario_approach=False)
     cfg.depth.enable = False
     env = TunnelRobot(cfg)
     course = env.terrain.grid.courses[0][0]
