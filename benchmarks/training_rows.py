@@ -8,6 +8,7 @@ and the rows below the top are mostly easier than the evaluation's band courses 
 in training against 38 % in the evaluation; rows 4 / 5 of its grid 100 / 42 % here).
 
     python benchmarks/training_rows.py logs/squid_triangle/2026-12-22_04-46-43 --rows 4 5 --trials 40 --seed 0
+    python benchmarks/training_rows.py logs/squid_student/2026-12-22_06-45-50 --tunnel_class gap --rows 3 4 5
 """
 
 import argparse
@@ -19,8 +20,12 @@ import numpy as np
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
 
-def row_table(run_path: str, rows: list[int], trials: int, seed: int, device: str = "cpu") -> list[dict]:
-    """Return one dict per row: success / failed / timeout rates, mean main parameter, failed trials' end sections."""
+def row_table(run_path: str, rows: list[int], trials: int, seed: int, device: str = "cpu",
+              tunnel_class: str | None = None) -> list[dict]:
+    """Return one dict per row: success / failed / timeout rates, mean main parameter, failed trials' end sections.
+
+    A run whose grid holds several classes (the student, V-RL) needs ``tunnel_class``: the trials then run on
+    that class's columns of the run's own grid (the courses it trained on, not a one-class grid's)."""
     from squid.eval.policies import load_policy_run, make_kind
     from squid.eval.protocol import Protocol, build_env, eval_env_cfg, make_layout, run_episodes, start_trials
     from squid.eval.sections import trial_sections
@@ -29,36 +34,41 @@ def row_table(run_path: str, rows: list[int], trials: int, seed: int, device: st
     kind = make_kind(run)
     saved = run.config["env_cfg"]["tunnel"]
     classes = list(saved["tunnel_classes"])
-    if len(classes) != 1:
-        raise ValueError(f"{run_path} trains on {classes}; this script takes an expert's run (one tunnel class)")
+    if tunnel_class is None and len(classes) != 1:
+        raise ValueError(f"{run_path} trains on {classes}: name one with --tunnel_class")
+    cls = tunnel_class or classes[0]
+    if cls not in classes:
+        raise ValueError(f"tunnel_class={cls!r} is not in the run's grid; allowed: {', '.join(classes)}")
     num_rows, num_cols = int(saved["num_rows"]), int(saved["num_cols"])
+    own_cols = np.array([j for j in range(num_cols) if classes[j % len(classes)] == cls])  # columns cycle classes
     bad = [r for r in rows if not 0 <= r < num_rows]
     if bad:
         raise ValueError(f"rows {bad} are outside the run's grid, rows 0..{num_rows - 1}")
-    protocol = Protocol(classes=classes, bands=["high"], trials=trials, seed=seed, device=device)
-    layout = make_layout(trials, ["low"] * len(rows), seed, num_cols)  # one layout row per grid row asked
-    cfg = eval_env_cfg(run, kind, classes[0], layout, protocol, len(layout.row))
+    protocol = Protocol(classes=[cls], bands=["high"], trials=trials, seed=seed, device=device)
+    layout = make_layout(trials, ["low"] * len(rows), seed, len(own_cols))  # one layout row per grid row asked
+    cfg = eval_env_cfg(run, kind, cls, layout, protocol, len(layout.row))
     t = cfg.tunnel  # the evaluation's tunnel section with the run's training grid put back
-    for key in ("num_rows", "num_cols", "num_blocks", "block_floor", "block_floor_by_class", "training_approach",
-                "max_difficulty", "seed"):
+    for key in ("tunnel_classes", "num_rows", "num_cols", "num_blocks", "block_floor", "block_floor_by_class",
+                "training_approach", "max_difficulty", "seed"):
         if key in saved:
             setattr(t, key, saved[key])
     t.bands = []
     env = build_env(kind.eval_task(), cfg)
-    grid_rows = np.asarray(rows)[layout.row]
-    start_trials(env, grid_rows, layout.col, layout.speed, seed)
+    grid_rows, grid_cols = np.asarray(rows)[layout.row], own_cols[layout.col]
+    start_trials(env, grid_rows, grid_cols, layout.speed, seed)
     rec = run_episodes(env, kind.build(env))
     courses = env.terrain.grid.courses
-    ends = trial_sections(courses, grid_rows, layout.col, rec["progress"])
-    size_key = next(k for k in courses[0][0].params[0] if k in ("l", "radius", "gap_width"))
+    ends = trial_sections(courses, grid_rows, grid_cols, rec["progress"])
+    size_key = next(k for k in courses[0][own_cols[0]].params[0] if k in ("l", "radius", "gap_width"))
     out = []
     for r in rows:
         m = grid_rows == r
         lost = ends[m & ~rec["success"]]
         names, counts = np.unique(lost, return_counts=True)
-        out.append({"row": r, "difficulty": float(env.terrain.grid.difficulty[r, 0]), "trials": int(m.sum()),
+        out.append({"row": r, "difficulty": float(env.terrain.grid.difficulty[r, own_cols[0]]), "trials": int(m.sum()),
                     "success": float(rec["success"][m].mean()), "failed": float(rec["failed"][m].mean()),
-                    "timeout": float(rec["timeout"][m].mean()), size_key: float(np.mean([b[size_key] for c in courses[r]
+                    "timeout": float(rec["timeout"][m].mean()), size_key: float(np.mean([b[size_key] for c in
+                                                                                        [courses[r][j] for j in own_cols]
                                                                                     for b in c.params])),
                     "ends": dict(zip(names.tolist(), counts.tolist()))})
     return out
@@ -71,8 +81,9 @@ def main() -> None:
     ap.add_argument("--trials", type=int, default=40, help="trials per row (over the row's course variants)")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--device", default="cpu")
+    ap.add_argument("--tunnel_class", default=None, help="the class's columns of a several-class run's grid")
     a = ap.parse_args()
-    rows = row_table(a.run, a.rows, a.trials, a.seed, a.device)
+    rows = row_table(a.run, a.rows, a.trials, a.seed, a.device, a.tunnel_class)
     main_key = [k for k in rows[0] if k in ("l", "radius", "gap_width")][0]
     print(f"| row | d | trials | success | failed | time-out | mean block {main_key} [m] | failed trials ended in |")
     print("|---|---|---|---|---|---|---|---|")
