@@ -21,7 +21,7 @@ sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
 
 def row_table(run_path: str, rows: list[int], trials: int, seed: int, device: str = "cpu",
-              tunnel_class: str | None = None) -> list[dict]:
+              tunnel_class: str | None = None, overrides: list[str] | None = None) -> list[dict]:
     """Return one dict per row: success / failed / timeout rates, mean main parameter, failed trials' end sections.
 
     A run whose grid holds several classes (the student, V-RL) needs ``tunnel_class``: the trials then run on
@@ -44,7 +44,8 @@ def row_table(run_path: str, rows: list[int], trials: int, seed: int, device: st
     bad = [r for r in rows if not 0 <= r < num_rows]
     if bad:
         raise ValueError(f"rows {bad} are outside the run's grid, rows 0..{num_rows - 1}")
-    protocol = Protocol(classes=[cls], bands=["high"], trials=trials, seed=seed, device=device)
+    protocol = Protocol(classes=[cls], bands=["high"], trials=trials, seed=seed, device=device,
+                        overrides=list(overrides or []))  # env.<path>=value, applied as evaluate.py's
     layout = make_layout(trials, ["low"] * len(rows), seed, len(own_cols))  # one layout row per grid row asked
     cfg = eval_env_cfg(run, kind, cls, layout, protocol, len(layout.row))
     t = cfg.tunnel  # the evaluation's tunnel section with the run's training grid put back
@@ -82,8 +83,9 @@ def main() -> None:
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--device", default="cpu")
     ap.add_argument("--tunnel_class", default=None, help="the class's columns of a several-class run's grid")
-    a = ap.parse_args()
-    rows = row_table(a.run, a.rows, a.trials, a.seed, a.device, a.tunnel_class)
+    ap.add_argument("overrides", nargs="*", help="env.<path>=value on top of the protocol (e.g. env.noise.add_noise=True)")
+    a = ap.parse_intermixed_args()  # overrides may follow the options
+    rows = row_table(a.run, a.rows, a.trials, a.seed, a.device, a.tunnel_class, a.overrides)
     main_key = [k for k in rows[0] if k in ("l", "radius", "gap_width")][0]
     print(f"| row | d | trials | success | failed | time-out | mean block {main_key} [m] | failed trials ended in |")
     print("|---|---|---|---|---|---|---|---|")
