@@ -22,13 +22,15 @@ sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
 def row_table(run_path: str, rows: list[int], trials: int, seed: int, device: str = "cpu",
               tunnel_class: str | None = None, overrides: list[str] | None = None) -> list[dict]:
-    """Return one dict per row: success / failed / timeout rates, mean main parameter, failed trials' end sections.
+    """Return one dict per row: success / failed / timeout rates, the mean of the blocks' main parameter
+    (``size_key``, ``size``), failed trials' end sections.
 
     A run whose grid holds several classes (the student, V-RL) needs ``tunnel_class``: the trials then run on
     that class's columns of the run's own grid (the courses it trained on, not a one-class grid's)."""
     from squid.eval.policies import load_policy_run, make_kind
     from squid.eval.protocol import Protocol, build_env, eval_env_cfg, make_layout, run_episodes, start_trials
     from squid.eval.sections import trial_sections
+    from squid.tunnels.registry import MAIN_PARAMETER
 
     run = load_policy_run(run_path, None)
     kind = make_kind(run)
@@ -60,17 +62,16 @@ def row_table(run_path: str, rows: list[int], trials: int, seed: int, device: st
     rec = run_episodes(env, kind.build(env))
     courses = env.terrain.grid.courses
     ends = trial_sections(courses, grid_rows, grid_cols, rec["progress"])
-    size_key = next(k for k in courses[0][own_cols[0]].params[0] if k in ("l", "radius", "gap_width"))
+    size_key = MAIN_PARAMETER[cls]  # the block parameter Table I's difficulty reads
     out = []
     for r in rows:
         m = grid_rows == r
         lost = ends[m & ~rec["success"]]
         names, counts = np.unique(lost, return_counts=True)
+        sizes = [b[size_key] for j in own_cols for b in courses[r][j].params]
         out.append({"row": r, "difficulty": float(env.terrain.grid.difficulty[r, own_cols[0]]), "trials": int(m.sum()),
                     "success": float(rec["success"][m].mean()), "failed": float(rec["failed"][m].mean()),
-                    "timeout": float(rec["timeout"][m].mean()), size_key: float(np.mean([b[size_key] for c in
-                                                                                        [courses[r][j] for j in own_cols]
-                                                                                    for b in c.params])),
+                    "timeout": float(rec["timeout"][m].mean()), "size_key": size_key, "size": float(np.mean(sizes)),
                     "ends": dict(zip(names.tolist(), counts.tolist()))})
     return out
 
@@ -86,13 +87,12 @@ def main() -> None:
     ap.add_argument("overrides", nargs="*", help="env.<path>=value on top of the protocol (e.g. env.noise.add_noise=True)")
     a = ap.parse_intermixed_args()  # overrides may follow the options
     rows = row_table(a.run, a.rows, a.trials, a.seed, a.device, a.tunnel_class, a.overrides)
-    main_key = [k for k in rows[0] if k in ("l", "radius", "gap_width")][0]
-    print(f"| row | d | trials | success | failed | time-out | mean block {main_key} [m] | failed trials ended in |")
+    print(f"| row | d | trials | success | failed | time-out | mean block {rows[0]['size_key']} [m] | failed trials ended in |")
     print("|---|---|---|---|---|---|---|---|")
     for r in rows:
         ends = ", ".join(f"{k} {v}" for k, v in r["ends"].items()) or "-"
         print(f"| {r['row']} | {r['difficulty']:.2f} | {r['trials']} | {100 * r['success']:.0f} % | "
-              f"{100 * r['failed']:.0f} % | {100 * r['timeout']:.0f} % | {r[main_key]:.3f} | {ends} |")
+              f"{100 * r['failed']:.0f} % | {100 * r['timeout']:.0f} % | {r['size']:.3f} | {ends} |")
 
 
 if __name__ == "__main__":

@@ -168,7 +168,7 @@ class MixedCfg(TunnelRobotCfg):
         # the triangle columns rise as the triangle expert's own grid (TriangleCfg): with 0.5 the student, V-RL and
         # squid_experts saw no training course wholly in the triangle's high band (since 2026-12-22; a resumed run
         # saved before the field existed takes this value)
-        block_floor_by_class = {"triangle": 0.85}
+        block_floor_by_class = {"triangle": TriangleCfg.tunnel.block_floor}
 
 
 class ExpertsCfg(MixedCfg):
