@@ -20,6 +20,7 @@ case "${1:-}" in
     for exp in logs/*/; do
       # an experiment folder without a committed checkpoint (logs/device_logs, untracked) has no newest run
       newest=$(git ls-files "$exp" | { grep '/model_[0-9]*\.pt$' || true; } | xargs -r -n1 dirname | sort -u | tail -1)
+      [ -n "$newest" ] || continue
       git ls-files "$exp" | grep '/model_[0-9]*\.pt$' | { grep -v "^$newest/" || true; } >> "$list"
     done
     before=$(git ls-files -z | xargs -0 du -cb | tail -1 | cut -f1)
