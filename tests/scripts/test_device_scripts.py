@@ -134,3 +134,47 @@ def test_train_resumes_each_task_with_its_own_flags(device_tree):
     assert "--resume --load_run 2026-12-20_10-00-00" in tri and "--resume --load_run 2026-12-20_10-00-00" in vrl
     assert "env.tunnel.num_cols=16" in tri and "env.tunnel.num_cols=32" in vrl
     assert "env.tunnel.block_floor=0.85" in tri and "block_floor" not in vrl
+
+
+def _git(repo, *args: str) -> str:
+    return subprocess.run(["git", "-C", str(repo), *args], check=True, capture_output=True, text=True).stdout
+
+
+def test_keep_commits_the_brought_back_checkpoints_while_the_index_is_slimmed(tmp_path):
+    """keep.sh commits a call's checkpoint (released) and config, and nothing of slim_tree's staged removals."""
+    import tarfile
+
+    import torch
+
+    repo = tmp_path / "repo"
+    shutil.copytree(os.path.join(ROOT, "tools", "device"), repo / "tools" / "device")
+    (repo / "docs").mkdir()
+    (repo / "docs" / "a.md").write_text("kept\n")
+    _git(tmp_path, "init", "-q", str(repo))
+    for key, value in (("user.email", "t@t"), ("user.name", "t")):
+        _git(repo, "config", key, value)
+    _git(repo, "add", ".")
+    _git(repo, "commit", "-q", "-m", "base")
+    _git(repo, "rm", "-q", "--cached", "docs/a.md")  # as slim_tree.sh on leaves the index
+    hooks = repo / ".git" / "hooks"
+    hooks.mkdir(exist_ok=True)
+    _stub(str(hooks / "pre-commit"), "#!/bin/sh\nexit 1\n")  # slim_tree's guard refuses every plain commit
+    files_at, run = tmp_path / "files", "2026-12-22_10-00-00"
+    files_at.mkdir()
+    torch.save({"model_state_dict": {"w": torch.ones(3)}, "optimizer_state_dict": {"m": torch.ones(1000)}, "iter": 5},
+               files_at / f"squid_student__{run}__model_5.pt")
+    cfg = tmp_path / "squid_student" / run / "config.json"
+    cfg.parent.mkdir(parents=True)
+    cfg.write_text("{}")
+    with tarfile.open(files_at / "distill_runs.tgz", "w:gz") as tar:
+        tar.add(tmp_path / "squid_student", arcname="./squid_student")
+    subprocess.run(["bash", "tools/device/keep.sh", str(files_at), "keep test"], cwd=repo, check=True,
+                   capture_output=True)
+    committed = _git(repo, "show", "--name-status", "--format=%s", "HEAD").split()
+    assert committed[:2] == ["keep", "test"]
+    assert sorted(committed[2:]) == sorted(["A", f"logs/squid_student/{run}/config.json",
+                                            "A", f"logs/squid_student/{run}/model_5.pt"])
+    assert "docs/a.md" in _git(repo, "ls-tree", "-r", "--name-only", "HEAD")  # the removal was not committed
+    assert "docs/a.md" not in _git(repo, "ls-files")  # and is still staged, for slim_tree.sh off to undo
+    saved = torch.load(repo / "logs" / "squid_student" / run / "model_5.pt", weights_only=True)
+    assert "optimizer_state_dict" not in saved and saved["iter"] == 5

@@ -1,0 +1,28 @@
+#!/usr/bin/env bash
+# Here, right after each device call of a lease: make what it brought back last. Session 19's lease trained three
+# legs and brought them back, and all of it was lost when the session was cut off before the files, which lay
+# outside the repository until unpacked, were committed (docs/GPU_RUNS.md). This unpacks FILES_AT into logs/
+# (tools/device/unpack.sh), shrinks each returned checkpoint for release (squid.utils.release; the warm machine
+# resumes from its own full copies) and commits the checkpoints with their run's config.json at once.
+#   bash tools/device/keep.sh FILES_AT [message]
+# It commits only those paths (git commit --only), so it also works while slim_tree.sh is on: the index's
+# slimming removals stay staged and out of the commit (--no-verify passes slim_tree's pre-commit guard, which
+# is there to stop exactly those removals). metrics.json and the docs follow after the lease.
+set -euo pipefail
+src=$1
+msg=${2:-"lease: keep the checkpoints a device call brought back"}
+cd "$(git rev-parse --show-toplevel)"
+bash tools/device/unpack.sh "$src"
+paths=()
+for f in "$src"/*__*__model_*.pt; do
+  [ -f "$f" ] || continue
+  b=$(basename "$f"); exp=${b%%__*}; rest=${b#*__}; run=${rest%%__*}; ck=${rest#*__}
+  model="logs/$exp/$run/$ck"
+  python3 -m squid.utils.release "$model"
+  paths+=("$model")
+  [ -f "logs/$exp/$run/config.json" ] && paths+=("logs/$exp/$run/config.json")
+done
+[ ${#paths[@]} -gt 0 ] || { echo "keep: no checkpoint in $src: nothing to commit"; exit 0; }
+git add -f -- "${paths[@]}"
+git commit -q --no-verify --only -m "$msg" -- "${paths[@]}"
+echo "keep: committed ${#paths[@]} paths as $(git rev-parse --short HEAD): ${paths[*]}"
