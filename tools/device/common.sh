@@ -46,7 +46,7 @@ save_kernel_cache() {
   if [ "$(stat -c %s "$OUT/warp_cache.tgz")" -gt 16000000 ]; then echo "common: kernel cache over 16 MB, not brought back"; rm "$OUT/warp_cache.tgz"; fi
 }
 # One env_throughput row per "task override" pair, same card and call, appended to a table file:
-#   bench_rows FILE EXTRA_GREP "task1 key=value" "task2 key=value" ...   (ENVS, ROW_TIMEOUT, DEVICE)
+#   bench_rows FILE EXTRA_GREP "task1 key=value" "task2 key=value" ...   (ENVS, ROW_TIMEOUT, DEVICE, PPO_ITERATIONS: timed PPO iterations per row, 3: one was too noisy to compare rows, docs/PERFORMANCE.md)
 bench_rows() {
   local f=$1 extra=$2; shift 2
   local row
@@ -54,6 +54,6 @@ bench_rows() {
     set -- $row
     echo "== $1 $2" | tee -a "$f"
     timeout ${ROW_TIMEOUT:-100} python3 benchmarks/env_throughput.py --task $1 --num_envs ${ENVS:-4096} --device ${DEVICE:-cuda:0} \
-      --steps 30 --ppo_iterations 1 $2 2>&1 | grep -E "^\||on NVIDIA|$extra|Error|Traceback" | grep -v '^Module' | tee -a "$f"
+      --steps 30 --ppo_iterations ${PPO_ITERATIONS:-3} $2 2>&1 | grep -E "^\||on NVIDIA|$extra|Error|Traceback" | grep -v '^Module' | tee -a "$f"
   done
 }
