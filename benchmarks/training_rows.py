@@ -69,10 +69,12 @@ def row_table(run_path: str, rows: list[int], trials: int, seed: int, device: st
         lost = ends[m & ~rec["success"]]
         names, counts = np.unique(lost, return_counts=True)
         sizes = [b[size_key] for j in own_cols for b in courses[r][j].params]
+        by_col = {int(j): (int(rec["success"][m & (grid_cols == j)].sum()), int((m & (grid_cols == j)).sum()))
+                  for j in np.unique(grid_cols[m])}  # course variant (grid column) -> (passed, trials)
         out.append({"row": r, "difficulty": float(env.terrain.grid.difficulty[r, own_cols[0]]), "trials": int(m.sum()),
                     "success": float(rec["success"][m].mean()), "failed": float(rec["failed"][m].mean()),
                     "timeout": float(rec["timeout"][m].mean()), "size_key": size_key, "size": float(np.mean(sizes)),
-                    "ends": dict(zip(names.tolist(), counts.tolist()))})
+                    "ends": dict(zip(names.tolist(), counts.tolist())), "by_col": by_col})
     return out
 
 
@@ -87,12 +89,14 @@ def main() -> None:
     ap.add_argument("overrides", nargs="*", help="env.<path>=value on top of the protocol (e.g. env.noise.add_noise=True)")
     a = ap.parse_intermixed_args()  # overrides may follow the options
     rows = row_table(a.run, a.rows, a.trials, a.seed, a.device, a.tunnel_class, a.overrides)
-    print(f"| row | d | trials | success | failed | time-out | mean block {rows[0]['size_key']} [m] | failed trials ended in |")
-    print("|---|---|---|---|---|---|---|---|")
+    print(f"| row | d | trials | success | failed | time-out | mean block {rows[0]['size_key']} [m] | failed trials ended in "
+          "| passed per grid column |")
+    print("|---|---|---|---|---|---|---|---|---|")
     for r in rows:
         ends = ", ".join(f"{k} {v}" for k, v in r["ends"].items()) or "-"
         print(f"| {r['row']} | {r['difficulty']:.2f} | {r['trials']} | {100 * r['success']:.0f} % | "
-              f"{100 * r['failed']:.0f} % | {100 * r['timeout']:.0f} % | {r['size']:.3f} | {ends} |")
+              f"{100 * r['failed']:.0f} % | {100 * r['timeout']:.0f} % | {r['size']:.3f} | {ends} | "
+              + " ".join(f"{j}:{p}/{n}" for j, (p, n) in r["by_col"].items()) + " |")
 
 
 if __name__ == "__main__":
