@@ -15,6 +15,7 @@ from squid.distill.student import StudentPolicy
 from squid.distill.teachers import MultiTeacher
 from squid.tunnels import TUNNEL_CLASSES
 from squid.rl.base import NonFiniteLoss, all_finite
+from squid.utils.checkpoint import restore_torch_generator
 
 LOSSES = ("mse", "huber")
 
@@ -279,10 +280,11 @@ class DAgger:
 
     def set_rng_state(self, state: dict) -> None:
         """Restore ``rng_state``."""
-        self.generator.set_state(state["generator"])
-        self.sample_generator.set_state(state["sample_generator"])
+        restore_torch_generator(self.generator, state["generator"], "DAgger's beta coin")
+        restore_torch_generator(self.sample_generator, state["sample_generator"], "DAgger's buffer sampling")
         if self.depth_augmentation is not None and "depth_augmentation" in state:
-            self.depth_augmentation.generator.set_state(state["depth_augmentation"])
+            restore_torch_generator(self.depth_augmentation.generator, state["depth_augmentation"],
+                                    "DAgger's depth augmentation")
 
     def save(self) -> dict:
         """Return the student's, the optimiser's and beta's state (the buffer is not saved: it refills in iterations)."""

@@ -5,6 +5,8 @@ from __future__ import annotations
 
 import os
 
+import warnings
+
 import torch
 
 
@@ -75,9 +77,28 @@ def generator_state(generator) -> dict:
     return {"numpy": generator.bit_generator.state}
 
 
-def set_generator_state(generator, state: dict) -> None:
-    """Restore what ``generator_state`` returned into ``generator``."""
+def set_generator_state(generator, state: dict, name: str = "a") -> bool:
+    """Restore what ``generator_state`` returned into ``generator``; return whether it was restored.
+
+    A torch generator's state is its device's: a CPU generator's (Mersenne Twister, 5056 bytes) and a CUDA
+    generator's (Philox seed and offset, 16 bytes) do not convert. A run resumed on another kind of device than
+    it was saved on (a GPU-trained student resumed on the CPU) keeps this generator as seeded and says so,
+    instead of stopping the resume.
+    """
     if isinstance(generator, torch.Generator):
-        generator.set_state(state["torch"])
-    else:
-        generator.bit_generator.state = state["numpy"]
+        return restore_torch_generator(generator, state["torch"], name)
+    generator.bit_generator.state = state["numpy"]
+    return True
+
+
+def restore_torch_generator(generator: torch.Generator, state: torch.Tensor, name: str = "a") -> bool:
+    """Set ``generator`` to ``state`` if the state is of its device's kind; else warn, keep it, return False."""
+    state = state.cpu()  # torch takes generator states as CPU byte tensors only
+    own = generator.get_state()
+    if state.numel() != own.numel():
+        warnings.warn(f"{name} generator's saved state ({state.numel()} bytes) is not a {generator.device.type} "
+                      f"generator's ({own.numel()} bytes): saved on another kind of device, it keeps its seed",
+                      RuntimeWarning, stacklevel=3)
+        return False
+    generator.set_state(state)
+    return True

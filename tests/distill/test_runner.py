@@ -113,3 +113,23 @@ def test_a_resume_continues_envs_generators_and_gru_state_but_not_the_buffer(log
     a, b = straight.alg.student.state_dict(), resumed.alg.student.state_dict()
     diff = max(float((a[k] - b[k]).abs().max()) for k in a)
     assert (diff == 0.0) == carry_buffer, f"max |weight difference| after 4 iterations: {diff}"
+
+
+def test_a_gpu_checkpoint_resumes_on_the_cpu(logs, tmp_path):
+    """A checkpoint whose DAgger generators are CUDA's (16-byte Philox states) resumes on the CPU: the student and
+    iteration as saved, those generators from their seeds, with a warning naming each (2026-12-22: it stopped)."""
+    first = make_runner(logs, str(tmp_path / "a"))
+    first.learn(1)
+    ckpt = str(tmp_path / "a" / "model_0.pt")
+    saved = torch.load(ckpt, weights_only=False)
+    cuda_state = torch.zeros(16, dtype=torch.uint8)
+    saved["infos"]["rng"]["alg"] = {k: cuda_state.clone() for k in saved["infos"]["rng"]["alg"]}
+    torch.save(saved, ckpt)
+    second = make_runner(logs, str(tmp_path / "b"))
+    with pytest.warns(RuntimeWarning, match="DAgger's beta coin generator's saved state \\(16 bytes\\)"):
+        second.load(ckpt)
+    assert second.current_learning_iteration == 1
+    for key, value in first.alg.student.state_dict().items():
+        torch.testing.assert_close(second.alg.student.state_dict()[key], value)
+    second.learn(1)
+    assert os.path.isfile(str(tmp_path / "b" / "model_1.pt"))

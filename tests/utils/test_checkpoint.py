@@ -63,3 +63,16 @@ def test_states_on_cpu_keeps_the_tree():
     out = states_on_cpu(states)
     assert set(out) == set(states) and isinstance(out["b"], list) and out["c"] == (1, (2, 3)) and out["d"] is None
     assert torch.equal(out["a"], states["a"]) and torch.equal(out["b"][0], states["b"][0]) and out["b"][1] == 4
+
+
+def test_a_generator_state_of_another_device_kind_keeps_the_seed_and_warns():
+    # a CUDA generator's state is 16 bytes (Philox seed and offset); a GPU-trained student resumed on the CPU
+    # carried them into CPU generators and the resume stopped (2026-12-22)
+    cuda_like = {"torch": torch.tensor([7, 0, 0, 0, 0, 0, 0, 0, 3, 0, 0, 0, 0, 0, 0, 0], dtype=torch.uint8)}
+    gen = torch.Generator().manual_seed(11)
+    with pytest.warns(RuntimeWarning, match=r"depth augmentation generator's saved state \(16 bytes\) is not a cpu"):
+        assert set_generator_state(gen, cuda_like, "the depth augmentation") is False
+    assert torch.equal(torch.rand(4, generator=gen), torch.rand(4, generator=torch.Generator().manual_seed(11)))
+    same = generator_state(torch.Generator().manual_seed(5))
+    assert set_generator_state(gen, same) is True
+    assert torch.equal(torch.rand(4, generator=gen), torch.rand(4, generator=torch.Generator().manual_seed(5)))
