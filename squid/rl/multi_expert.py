@@ -82,7 +82,7 @@ class MultiExpertRunner:
 
     # ------------------------------------------------------------------------------------------ checkpoints
     def load(self, paths: dict) -> None:
-        """Load each class's checkpoint, then put every env back on the course its class's checkpoint saved."""
+        """Load each class's checkpoint, then put every env back on the curriculum row its class's checkpoint saved."""
         for c, path in paths.items():
             self.learners[c].load(path)
         levels, cols = self.env.levels.clone().cpu(), self.env.cols.clone().cpu()
@@ -93,10 +93,9 @@ class MultiExpertRunner:
                 continue
             pick = torch.arange(view.num_envs) % len(state["levels"])  # another env count: env i takes i mod n
             levels[view.idx.cpu()] = state["levels"][pick]
-            cols[view.idx.cpu()] = state["cols"][pick] * view.num_classes + view.slot
             restored = True
-        if restored:
-            self.env.assign_courses(levels, cols)
+        if restored:  # the rows only: each env keeps its own column, as TunnelRobot.set_state (it says why)
+            self.env.assign_courses(levels.clamp(0, self.env.terrain.num_rows - 1), cols)
 
     # ------------------------------------------------------------------------------------------ loop
     def _episode_extras(self, view: ClassView, extras: dict) -> dict:

@@ -333,16 +333,25 @@ class TunnelRobot(LeggedRobot):
         return {"levels": self.levels.cpu(), "cols": self.cols.cpu()}
 
     def set_state(self, state: dict) -> None:
-        """Restore the curriculum state from a checkpoint (remapped to another env count), respawning every robot.
+        """Restore the curriculum rows from a checkpoint (remapped to another env count), respawning every robot.
 
-        The respawn matters: progress is measured along the course of (level, col), so changing the cell under
-        a standing robot would read its position on another course (resumed runs logged instant successes).
+        Only the rows are restored. The columns (course variants, and in a several-class grid the tunnel class)
+        stay this env's own layout, env i on column i mod ``tunnel.num_cols``: restoring the saved columns kept a
+        run on the columns of the grid it first trained on, and every resume after ``num_cols`` grew trained on
+        those alone (2026-12-22: the student on 8 of its 32 columns, the experts on 4 of 16, for thousands of
+        iterations). The respawn matters: progress is measured along the course of (level, col), so changing
+        the cell under a standing robot would read its position on another course (instant successes).
         """
         if not state:
             return
         levels, cols = state["levels"], state["cols"]
-        if len(levels) != self.num_envs:  # another --num_envs: env i takes the cell of saved env i mod saved count
+        if len(levels) != self.num_envs:  # another --num_envs: env i takes the row of saved env i mod saved count
             print(f"[squid] curriculum state of {len(levels)} envs remapped onto {self.num_envs} envs")
             pick = torch.arange(self.num_envs) % len(levels)
             levels, cols = levels[pick], cols[pick]
-        self.assign_courses(levels, cols)
+        own = self.cols.cpu()
+        if not torch.equal(cols.cpu().long(), own):
+            print(f"[squid] the checkpoint's envs held {len(torch.unique(cols))} of the grid's {self.terrain.num_cols} "
+                  f"columns: each env keeps its own column (env i on column i mod {self.terrain.num_cols}), "
+                  f"only the curriculum rows are restored")
+        self.assign_courses(levels.clamp(0, self.terrain.num_rows - 1), own)

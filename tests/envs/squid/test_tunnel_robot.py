@@ -202,6 +202,14 @@ def test_class_labels_match_the_courses_in_a_mixed_grid():
         rewarded = env.rewarded_collision_shapes[i].cpu()
         is_triangle = TUNNEL_CLASSES[int(labels[i])] == "triangle"
         assert not rewarded[calf].any() if is_triangle else torch.equal(rewarded, env.penalised_shapes.cpu())
+    # a checkpoint of the grid's narrower past (2 columns, as the runs resumed after num_cols grew 8 -> 32):
+    # its rows are restored (clamped to the grid), the envs keep their own columns and with them every class
+    own = env.cols.clone()
+    env.set_state({"levels": torch.tensor([1, 7, 0, 1]), "cols": torch.tensor([0, 1, 0, 1])})
+    torch.testing.assert_close(env.cols, own)
+    torch.testing.assert_close(env.levels.cpu(), torch.tensor([1, 1, 0, 1]))
+    labels = env.get_observations()["tunnel_class"].squeeze(-1)
+    assert sorted(TUNNEL_CLASSES[int(c)] for c in labels) == sorted(TUNNEL_CLASSES)
 
 
 def test_spawn_rolls_to_a_floor_tilted_across_the_tunnel():
@@ -295,7 +303,7 @@ def test_a_nonfinite_action_resets_only_its_env_and_is_counted(env):
 
 
 def test_curriculum_state_of_another_env_count_is_remapped(env):
-    """A checkpoint of 3 envs restored into 2: env i takes saved env i mod 3's cell (not silently dropped)."""
+    """A checkpoint of 3 envs restored into 2: env i takes saved env i mod 3's row (not silently dropped)."""
     state = {"levels": torch.tensor([1, 0, 1]), "cols": torch.tensor([0, 0, 0])}
     env.set_state(state)
     torch.testing.assert_close(env.levels.cpu(), torch.tensor([1, 0]))
