@@ -94,8 +94,8 @@ class MultiExpertRunner:
             pick = torch.arange(view.num_envs) % len(state["levels"])  # another env count: env i takes i mod n
             levels[view.idx.cpu()] = state["levels"][pick]
             restored = True
-        if restored:  # the rows only: each env keeps its own column, as TunnelRobot.set_state (it says why)
-            self.env.assign_courses(levels.clamp(0, self.env.terrain.num_rows - 1), cols)
+        if restored:  # the env's own restore: rows only, clamped to the grid, each env on its own column
+            self.env.set_state({"levels": levels, "cols": cols})
 
     # ------------------------------------------------------------------------------------------ loop
     def _episode_extras(self, view: ClassView, extras: dict) -> dict:

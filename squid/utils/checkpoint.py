@@ -4,7 +4,6 @@ random-number generators' states they carry for an exact resume."""
 from __future__ import annotations
 
 import os
-
 import warnings
 
 import torch
@@ -93,8 +92,7 @@ def set_generator_state(generator, state: dict, name: str = "a") -> bool:
 
 def restore_torch_generator(generator: torch.Generator, state: torch.Tensor, name: str = "a") -> bool:
     """Set ``generator`` to ``state`` if the state is of its device's kind; else warn, keep it, return False."""
-    state = state.cpu()  # torch takes generator states as CPU byte tensors only
-    own = generator.get_state()
+    own = generator.get_state()  # a CPU byte tensor, as ``state`` (``states_on_cpu`` on resume)
     if state.numel() != own.numel():
         warnings.warn(f"{name} generator's saved state ({state.numel()} bytes) is not a {generator.device.type} "
                       f"generator's ({own.numel()} bytes): saved on another kind of device, it keeps its seed",

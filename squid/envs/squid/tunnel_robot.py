@@ -326,7 +326,8 @@ class TunnelRobot(LeggedRobot):
         """Restore ``get_rng_state``."""
         super().set_rng_state(state)
         if getattr(self, "depth_augmentation", None) is not None and "depth_augmentation" in state:
-            set_generator_state(self.depth_augmentation.generator, state["depth_augmentation"], "the env's depth augmentation")
+            set_generator_state(self.depth_augmentation.generator, state["depth_augmentation"],
+                                "the env's depth augmentation")
 
     def get_state(self) -> dict:
         """Return the curriculum state saved in checkpoints (rows and columns of every env)."""
