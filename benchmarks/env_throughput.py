@@ -15,10 +15,22 @@ import torch
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
 
-def _sync(device: torch.device) -> None:
+def sync(device: torch.device) -> None:
     """Wait for queued GPU work so that wall-clock timings are honest."""
     if device.type == "cuda":
         torch.cuda.synchronize(device)
+
+
+def gpu_memory_gib(device: torch.device) -> float | None:
+    """Return the GPU memory in use on ``device`` [GiB] (None on the CPU).
+
+    Read from the driver (total - free), not torch's allocator: Warp's arrays and Newton's model live outside
+    torch's caching allocator. It counts every process on the card, so measure one run per call alone on it.
+    """
+    if device.type != "cuda":
+        return None
+    free, total = torch.cuda.mem_get_info(device)
+    return (total - free) / 2**30
 
 
 def bench(task: str, num_envs: int, device: str, steps: int, ppo_iterations: int, overrides=()) -> dict:
@@ -40,25 +52,25 @@ def bench(task: str, num_envs: int, device: str, steps: int, ppo_iterations: int
     with torch.inference_mode():
         for _ in range(10):  # warm-up: graph replays, allocator
             env.step(actions)
-        _sync(env.device)
+        sync(env.device)
         t0 = time.perf_counter()
         for _ in range(steps):
             env.step(0.3 * torch.randn_like(actions))
-        _sync(env.device)
+        sync(env.device)
     step_s = (time.perf_counter() - t0) / steps
     runner = SquidOnPolicyRunner(env, ppo_runner_dict(train_cfg), log_dir=None, device=str(env.device))
     runner.learn(1)  # warm-up iteration
-    _sync(env.device)
+    sync(env.device)
     t0 = time.perf_counter()
     runner.learn(ppo_iterations)
-    _sync(env.device)
+    sync(env.device)
     it_s = (time.perf_counter() - t0) / ppo_iterations
     n_steps = train_cfg.runner.num_steps_per_env
     return {
         "task": task + (" " + " ".join(overrides) if overrides else ""), "num_envs": num_envs, "device": device, "build_s": build_s,
         "env_steps_per_s": num_envs / step_s, "physics_steps_per_s": num_envs * env.cfg.control.decimation / step_s,
         "ppo_iteration_s": it_s, "ppo_env_steps_per_s": num_envs * n_steps / it_s,
-        "broad_phase": env.scene.broad_phase,
+        "broad_phase": env.scene.broad_phase, "memory_gib": gpu_memory_gib(env.device),
     }
 
 
@@ -75,14 +87,16 @@ def main() -> None:
     card = torch.cuda.get_device_name(0) if a.device.startswith("cuda") else f"CPU ({os.cpu_count()} cores)"
     label = a.task + (" " + " ".join(a.overrides) if a.overrides else "")
     header = (f"\n{label} on {card}, torch {torch.__version__}, broad phase {{broad_phase}}\n\n"
-              "| envs | env-steps/s | physics steps/s | PPO iteration [s] | PPO env-steps/s (collect+learn) | build [s] |\n"
-              "|---:|---:|---:|---:|---:|---:|")
+              "| envs | env-steps/s | physics steps/s | PPO iteration [s] | PPO env-steps/s (collect+learn) "
+              "| GPU memory [GiB] | build [s] |\n|---:|---:|---:|---:|---:|---:|---:|")
     for i, n in enumerate(a.num_envs):  # each row as soon as it is measured: a cut-off run keeps its rows
         r = bench(a.task, n, a.device, a.steps, a.ppo_iterations, a.overrides)
         if i == 0:
             print(header.format(broad_phase=r["broad_phase"]), flush=True)
+        mem = "-" if r["memory_gib"] is None else f"{r['memory_gib']:.1f}"
         print(f"| {r['num_envs']} | {r['env_steps_per_s']:,.0f} | {r['physics_steps_per_s']:,.0f} | "
-              f"{r['ppo_iteration_s']:.3f} | {r['ppo_env_steps_per_s']:,.0f} | {r['build_s']:.1f} |", flush=True)
+              f"{r['ppo_iteration_s']:.3f} | {r['ppo_env_steps_per_s']:,.0f} | {mem} | {r['build_s']:.1f} |",
+              flush=True)
 
 
 if __name__ == "__main__":
