@@ -98,11 +98,13 @@ def single_teacher_specs(patterns: list[str], teacher_class: str, tunnel_classes
     """Return the ``teacher_class`` expert relabelled as the teacher of every class (the single-teacher ablation)."""
     if teacher_class not in TUNNEL_CLASSES:
         raise TeacherError(f"single teacher class '{teacher_class}' is unknown; known: {', '.join(TUNNEL_CLASSES)}")
-    (spec,) = resolve_teachers(patterns, [teacher_class], verbose=verbose)
+    (spec,) = resolve_teachers(patterns, [teacher_class], verbose=verbose,
+                               skipped_why=f"is not the single teacher ('{teacher_class}' labels every class)")
     return [replace(spec, tunnel_class=c) for c in tunnel_classes]
 
 
-def resolve_teachers(patterns: list[str], tunnel_classes=TUNNEL_CLASSES, verbose: bool = True) -> list[TeacherSpec]:
+def resolve_teachers(patterns: list[str], tunnel_classes=TUNNEL_CLASSES, verbose: bool = True,
+                     skipped_why: str = "is not distilled") -> list[TeacherSpec]:
     """Return one teacher per tunnel class (in ``tunnel_classes`` order) from paths/globs, or raise TeacherError.
 
     A path is a checkpoint file ``model_<it>.pt``, a run folder (its latest checkpoint) or an experiment folder
@@ -119,7 +121,7 @@ def resolve_teachers(patterns: list[str], tunnel_classes=TUNNEL_CLASSES, verbose
         if spec is None:
             continue
         if spec.tunnel_class not in tunnel_classes:
-            notes.append(f"skipped {spec.checkpoint}: class '{spec.tunnel_class}' is not distilled")
+            notes.append(f"skipped {spec.checkpoint}: class '{spec.tunnel_class}' {skipped_why}")
             continue
         old = by_class.get(spec.tunnel_class)
         if old is not None and os.path.realpath(old.checkpoint) != os.path.realpath(spec.checkpoint):

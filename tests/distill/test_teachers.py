@@ -103,11 +103,14 @@ def test_script_refuses_in_one_line(logs, monkeypatch):
     assert message.startswith("[distill] no teacher for tunnel class 'triangle'") and "\n" not in message
 
 
-def test_single_teacher_ablation_labels_every_class_with_one_expert(logs):
+def test_single_teacher_ablation_labels_every_class_with_one_expert(logs, capsys):
     """single_teacher='circle': every class gets the circle checkpoint, and routing returns its actions."""
     from squid.distill.teacher_runs import single_teacher_specs
 
-    specs = single_teacher_specs([os.path.join(logs, "*")], "circle", verbose=False)
+    specs = single_teacher_specs([os.path.join(logs, "*")], "circle", verbose=True)
+    notes = [line for line in capsys.readouterr().out.splitlines() if "skipped" in line]
+    # the other experts are left out because one expert labels every class, not because their class is not distilled
+    assert notes and all("is not the single teacher ('circle' labels every class)" in n for n in notes)
     assert [s.tunnel_class for s in specs] == list(TUNNEL_CLASSES)
     assert len({s.checkpoint for s in specs}) == 1 and "squid_circle" in specs[0].checkpoint
     env = DummyTunnelEnv()

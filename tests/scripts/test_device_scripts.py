@@ -57,6 +57,7 @@ def device_tree(tmp_path):
 
 def _run(tree, script: str, *args: str, **env: str) -> list[str]:
     log = tree / "calls.txt"
+    log.unlink(missing_ok=True)  # this call's launches only
     e = dict(os.environ, PATH=f"{tree / 'bin'}:{os.environ['PATH']}", STUB_LOG=str(log), OUT=str(tree / "out"),
              SQUID_LOGS_DIR=str(tree / "squid_logs"), **env)
     subprocess.run(["bash", f"tools/device/{script}", *args], cwd=tree, env=e, check=True, capture_output=True)
@@ -122,6 +123,41 @@ def test_distill_eval_distills_from_the_newest_expert_of_each_class(device_tree)
     assert f"--teachers {teachers} --num_envs 4096" in distill
     assert "--resume --load_run 2026-12-20_10-00-00" in distill and _flag(distill, "--max_time") == "60"
     assert distill.startswith("timeout 260 ")  # DISTILL_LIMIT's default: budget + 200 s
+
+
+def _add_run(tree, exp: str, stamp: str = "2026-12-21_10-00-00") -> str:
+    d = tree / "squid_logs" / exp / stamp
+    d.mkdir(parents=True)
+    (d / "config.json").write_text("{}")
+    (d / "model_10.pt").write_text("")
+    return str(d)
+
+
+def test_campaign_distils_the_single_teacher_ablation_in_its_own_experiment(device_tree):
+    """ABLATION=single_teacher: a second distillation, circle-labelled, resumed from its own runs, not the student's."""
+    env = dict(TASKS="squid_half_circle:8192", ABLATION="single_teacher")
+    distills = [c for c in _run(device_tree, "campaign.sh", "60", **env) if "distill.py" in c]
+    student = next(c for c in distills if "single_teacher" not in c)
+    ablation = next(c for c in distills if "single_teacher" in c)
+    assert "--resume --load_run 2026-12-20_10-00-00" in student and "experiment_name" not in student
+    assert "train.runner.experiment_name=squid_student_single_teacher" in ablation
+    assert "train.runner.single_teacher=circle" in ablation and "--resume" not in ablation  # its first leg
+    assert "env.tunnel.num_cols=32" in ablation  # the student's recipe, so that the two compare
+    _add_run(device_tree, "squid_student_single_teacher")  # a later leg resumes the ablation's own newest run
+    distills = [c for c in _run(device_tree, "campaign.sh", "60", **env) if "distill.py" in c]
+    ablation = next(c for c in distills if "single_teacher" in c)
+    assert "--resume --load_run 2026-12-21_10-00-00" in ablation
+    assert len([c for c in distills if "single_teacher" not in c]) == 1
+
+
+def test_eval_all_evaluates_the_ablation_beside_the_student(device_tree):
+    abl = _add_run(device_tree, "squid_student_single_teacher")
+    calls = _run(device_tree, "eval_all.sh", SEEDS="0", NAME="t", SCENARIOS="0")
+    learned = [c for c in calls if "_learned_" in c]
+    assert len(learned) == 4 and all(f"--ablations single_teacher={abl} --classes" in c for c in learned)
+    assert not any("--ablations" in c for c in calls if "_expert_" in c)
+    calls = _run(device_tree, "eval_all.sh", SEEDS="0", NAME="u", SCENARIOS="0", ABLATIONS="0")
+    assert not any("--ablations" in c for c in calls)
 
 
 def test_train_resumes_each_task_with_its_own_flags(device_tree):

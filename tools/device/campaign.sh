@@ -17,8 +17,21 @@ export TASKS=${TASKS:-"squid_circle:4096 squid_triangle:4096 squid_half_circle:2
 # and 8 course variants per class instead of the saved 2 (docs/DESIGN.md, deviation 13; MixedCfg.tunnel.num_cols)
 export DISTILL_FLAGS=${DISTILL_FLAGS:-"train.beta.schedule=error train.algorithm.num_mini_batches=8 env.tunnel.window_size=0 env.tunnel.num_cols=32"}
 RESUME=${STUDENT_RESUME:-1} EXPERTS=0 STUDENT=0 DISTILL_LIMIT=$limit bash tools/device/distill_eval.sh "$budget" > /tmp/campaign_distill.txt 2>&1 &
+# ABLATION=single_teacher: Table IV's single-teacher ablation distils beside the student, the circle expert labelling
+# every class (the paper's), in its own experiment so that the student's latest_run never picks it; each leg resumes
+# its newest run (the first starts fresh). Brings back its checkpoint and tarball: TASKS may then hold 3 tasks.
+if [ "${ABLATION:-}" = single_teacher ]; then
+  export SAVE_CACHE=0  # its two files take the kernel cache's slot of the 8 a call brings back
+  abl=squid_student_single_teacher
+  STUDENT_EXP=$abl RESUME=1 EXPERTS=0 STUDENT=0 DISTILL_LIMIT=$limit \
+    DISTILL_FLAGS="$DISTILL_FLAGS train.runner.experiment_name=$abl train.runner.single_teacher=circle" \
+    bash tools/device/distill_eval.sh "$budget" > /tmp/campaign_ablation.txt 2>&1 &
+elif [ -n "${ABLATION:-}" ]; then
+  echo "campaign: unknown ABLATION '$ABLATION' (allowed: single_teacher; the other two train experts: docs/GPU_RUNS.md)"
+fi
 sleep 3
 RESUME=1 HARD_LIMIT=$limit bash tools/device/train.sh "$budget" > /tmp/campaign_train.txt 2>&1
 wait
 cat /tmp/campaign_distill.txt
+[ -f /tmp/campaign_ablation.txt ] && [ "${ABLATION:-}" = single_teacher ] && cat /tmp/campaign_ablation.txt
 cat /tmp/campaign_train.txt

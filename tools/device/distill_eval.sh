@@ -7,6 +7,8 @@
 # 200 s, at most 560 s) stops a distillation whose env build runs long, with a checkpoint every 25 iterations.
 # DISTILL_FLAGS: more distill.py arguments (a resume keeps the resumed run's configs: overrides go here);
 # STEP_GRAPH=False steps the distillation's env eagerly (as train.sh does for the trainings).
+# STUDENT_EXP (default squid_student): the experiment the distillation writes, resumes and brings back; an
+# ablation's own (campaign.sh ABLATION=single_teacher) passes train.runner.experiment_name=$STUDENT_EXP with it.
 set -u
 source tools/device/common.sh
 budget=${1:-240}  # 0: evaluate only
@@ -15,11 +17,12 @@ classes="circle triangle half_circle gap"
 mkdir -p /tmp/results
 export EVAL_TIMEOUT=${EVAL_TIMEOUT:-3000}  # evaluate_bg's kill-after: these evaluations share the GPU with a distillation
 teachers="$(latest_run squid_circle) $(latest_run squid_triangle) $(latest_run squid_half_circle) $(latest_run squid_gap)"
-resume=""  # RESUME=1 continues the newest student run (its teachers come from its saved config)
-[ "${RESUME:-0}" = 1 ] && [ -n "$(latest_run squid_student)" ] && resume="--resume --load_run $(basename $(latest_run squid_student))"
+exp=${STUDENT_EXP:-squid_student}
+resume=""  # RESUME=1 continues the newest run of $exp (its teachers: --teachers below, the newest of each expert)
+[ "${RESUME:-0}" = 1 ] && [ -n "$(latest_run $exp)" ] && resume="--resume --load_run $(basename $(latest_run $exp))"
 limit=${DISTILL_LIMIT:-$(( budget + 200 < 560 ? budget + 200 : 560 ))}
 [ "$budget" -gt 0 ] && timeout -s INT $limit python3 squid/scripts/distill.py --teachers $teachers --num_envs ${DISTILL_ENVS:-4096} --device ${DEVICE:-cuda:0} \
-  --max_iterations 20000 --max_time $budget train.runner.save_interval=25 $resume ${DISTILL_FLAGS:-} ${STEP_GRAPH:+env.sim.step_graph=$STEP_GRAPH} > "$SQUID_LOGS_DIR/distill.log" 2>&1 &
+  --max_iterations 20000 --max_time $budget train.runner.save_interval=25 $resume ${DISTILL_FLAGS:-} ${STEP_GRAPH:+env.sim.step_graph=$STEP_GRAPH} > "$SQUID_LOGS_DIR/distill_$exp.log" 2>&1 &
 policies="circle=$(latest_run squid_circle) triangle=$(latest_run squid_triangle) half_circle=$(latest_run squid_half_circle)"
 policies="$policies gap=$(latest_run squid_gap) hp=hp:$(latest_run go2_posture)"
 for c in $classes; do
@@ -27,7 +30,7 @@ for c in $classes; do
   evaluate_bg experts_$c ${name}_experts_$c --policies $policies --classes $c --trials ${TRIALS:-50} ${EVAL_FLAGS:-}
 done
 wait
-grep -E "Learning iteration|time budget|exported|Error|error" "$SQUID_LOGS_DIR/distill.log" | tail -3
+[ "$budget" -gt 0 ] && grep -E "Learning iteration|time budget|exported|Error|error" "$SQUID_LOGS_DIR/distill_$exp.log" | tail -3
 [ "${EXPERTS:-1}" = 1 ] && tail -n 2 "$SQUID_LOGS_DIR"/eval_experts_*.log
 # then the learned policies that see every class: the student and, once trained (train.sh TASKS=squid_vrl:N), V-RL
 learned="student=$(latest_run squid_student)"
@@ -42,5 +45,5 @@ fi
 cp "$SQUID_LOGS_DIR"/eval_*.log /tmp/results/ 2>/dev/null
 # a distillation-only call (EXPERTS=0 STUDENT=0) brings back no results tarball: a call returns at most 8 files
 [ -n "$(ls -A /tmp/results 2>/dev/null)" ] && tar -C /tmp -czf "$OUT/results.tgz" results
-[ "$budget" -gt 0 ] && bring_back distill squid_student
+[ "$budget" -gt 0 ] && bring_back "distill_$exp" "$exp"
 ls -la "$OUT"

@@ -5,7 +5,7 @@
 # the student's real-world scenarios (seed 0). All run at once: evaluation is launch-bound, so concurrent
 # processes share the GPU well (2026-12-17: 67-79 s per class, four at once).
 # Brings back one tarball of result folders and logs; merge them here with `python -m squid.eval.merge`.
-# Usage: bash tools/device/eval_all.sh   (SEEDS, EXPERT_CLASSES, TRIALS, EVAL_TIMEOUT, SCENARIOS=0, VRL=0 to skip)
+# Usage: bash tools/device/eval_all.sh   (SEEDS, EXPERT_CLASSES, TRIALS, EVAL_TIMEOUT, SCENARIOS=0, VRL=0, ABLATIONS=0 to skip)
 set -u
 source tools/device/common.sh
 name=${NAME:-gpu_$(date +%Y-%m-%d)}
@@ -13,10 +13,14 @@ mkdir -p /tmp/results
 learned="student=$(latest_run squid_student)"
 # VRL=0 leaves V-RL out (when the lease did not train it, its last evaluation stands)
 [ "${VRL:-1}" = 1 ] && [ -n "$(latest_run squid_vrl)" ] && learned="$learned vrl=$(latest_run squid_vrl)"
+# Table IV's single-teacher ablation, once it has a run (campaign.sh ABLATION=single_teacher): an ablation of the student
+abl=""
+[ "${ABLATIONS:-1}" = 1 ] && [ -n "$(latest_run squid_student_single_teacher)" ] && \
+  abl="--ablations single_teacher=$(latest_run squid_student_single_teacher)"
 evaluate() { evaluate_bg "$1" "$@"; }  # evaluate NAME ARGS...: the log is named as the result folder
 for s in ${SEEDS:-0 1}; do
   for c in circle triangle half_circle gap; do
-    evaluate ${name}_seed${s}_learned_$c --policies $learned --classes $c --trials ${TRIALS:-50} --seed $s
+    evaluate ${name}_seed${s}_learned_$c --policies $learned $abl --classes $c --trials ${TRIALS:-50} --seed $s
   done
   for c in ${EXPERT_CLASSES:-triangle}; do
     evaluate ${name}_seed${s}_expert_$c --policies $c=$(latest_run squid_$c) --classes $c --trials ${TRIALS:-50} --seed $s
