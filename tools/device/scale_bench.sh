@@ -3,20 +3,21 @@
 # over 1024-16384 envs, go2_flat's physics-only ceiling at 4096 in the same call (so that ratios hold across
 # cards), then the student env with depth and the DAgger runner end to end. One process per row: the memory
 # column reads the driver, so a row must not inherit the previous row's allocations.
-# Writes $OUT/scale_bench.txt.   Usage: bash tools/device/scale_bench.sh   (CIRCLE_ENVS, STUDENT_ENVS, ROW_TIMEOUT)
+# Writes $OUT/scale_bench.txt.   Usage: bash tools/device/scale_bench.sh   (CIRCLE_ENVS, STUDENT_ENVS, ROW_TIMEOUT:
+# 150 s a row; the 16384-env row took over 75 s on the H100 of 2026-12-22, 74 s of it the build)
 set -u
 source tools/device/common.sh
 f="$OUT/scale_bench.txt"
 nvidia-smi --query-gpu=name,memory.total,driver_version --format=csv,noheader | tee "$f"
 keep() { grep --line-buffered -E "^\||on NVIDIA|Error|Traceback" | grep -v '^Module' | tee -a "$f"; }
 for n in ${CIRCLE_ENVS:-4096 16384 1024 8192}; do  # the two rows most wanted first: a call can end mid-table
-  timeout ${ROW_TIMEOUT:-90} python3 benchmarks/env_throughput.py --task squid_circle --num_envs $n --device cuda:0 \
+  timeout ${ROW_TIMEOUT:-150} python3 benchmarks/env_throughput.py --task squid_circle --num_envs $n --device cuda:0 \
     --steps 30 --ppo_iterations 3 2>&1 | keep
 done
-timeout ${ROW_TIMEOUT:-90} python3 benchmarks/env_throughput.py --task go2_flat --num_envs 4096 --device cuda:0 \
+timeout ${ROW_TIMEOUT:-150} python3 benchmarks/env_throughput.py --task go2_flat --num_envs 4096 --device cuda:0 \
   --steps 30 --ppo_iterations 3 2>&1 | keep
 for n in ${STUDENT_ENVS:-4096 1024}; do
-  timeout ${ROW_TIMEOUT:-90} python3 benchmarks/student_throughput.py --num_envs $n --device cuda:0 --steps 30 \
+  timeout ${ROW_TIMEOUT:-150} python3 benchmarks/student_throughput.py --num_envs $n --device cuda:0 --steps 30 \
     --iterations 3 2>&1 | keep
 done
 ls -la "$OUT"
