@@ -33,6 +33,35 @@ def gpu_memory_gib(device: torch.device) -> float | None:
     return (total - free) / 2**30
 
 
+def memory_cell(gib: float | None) -> str:
+    """Return a table cell for ``gpu_memory_gib``'s value ("-" on the CPU)."""
+    return "-" if gib is None else f"{gib:.1f}"
+
+
+def time_env_steps(env, steps: int) -> float:
+    """Return the seconds per ``env.step`` over ``steps`` random-action steps, after 10 warm-up steps."""
+    actions = torch.zeros(env.num_envs, env.num_actions, device=env.device)
+    with torch.inference_mode():
+        for _ in range(10):  # warm-up: graph replays, allocator
+            env.step(actions)
+        sync(env.device)
+        t0 = time.perf_counter()
+        for _ in range(steps):
+            env.step(0.3 * torch.randn_like(actions))
+        sync(env.device)
+    return (time.perf_counter() - t0) / steps
+
+
+def time_iterations(runner, iterations: int) -> float:
+    """Return the seconds per ``runner.learn`` iteration over ``iterations``, after one warm-up iteration."""
+    runner.learn(1)  # warm-up: graph capture, the first buffer fill, cuDNN's algorithm search
+    sync(runner.env.device)
+    t0 = time.perf_counter()
+    runner.learn(iterations)
+    sync(runner.env.device)
+    return (time.perf_counter() - t0) / iterations
+
+
 def bench(task: str, num_envs: int, device: str, steps: int, ppo_iterations: int, overrides=()) -> dict:
     """Return throughput figures for one task and env count."""
     from squid.envs import task_registry
@@ -48,23 +77,9 @@ def bench(task: str, num_envs: int, device: str, steps: int, ppo_iterations: int
     t0 = time.perf_counter()
     env, _, _ = make_env(task, env_cfg=env_cfg, train_cfg=train_cfg)
     build_s = time.perf_counter() - t0
-    actions = torch.zeros(num_envs, env.num_actions, device=env.device)
-    with torch.inference_mode():
-        for _ in range(10):  # warm-up: graph replays, allocator
-            env.step(actions)
-        sync(env.device)
-        t0 = time.perf_counter()
-        for _ in range(steps):
-            env.step(0.3 * torch.randn_like(actions))
-        sync(env.device)
-    step_s = (time.perf_counter() - t0) / steps
+    step_s = time_env_steps(env, steps)
     runner = SquidOnPolicyRunner(env, ppo_runner_dict(train_cfg), log_dir=None, device=str(env.device))
-    runner.learn(1)  # warm-up iteration
-    sync(env.device)
-    t0 = time.perf_counter()
-    runner.learn(ppo_iterations)
-    sync(env.device)
-    it_s = (time.perf_counter() - t0) / ppo_iterations
+    it_s = time_iterations(runner, ppo_iterations)
     n_steps = train_cfg.runner.num_steps_per_env
     return {
         "task": task + (" " + " ".join(overrides) if overrides else ""), "num_envs": num_envs, "device": device, "build_s": build_s,
@@ -93,10 +108,9 @@ def main() -> None:
         r = bench(a.task, n, a.device, a.steps, a.ppo_iterations, a.overrides)
         if i == 0:
             print(header.format(broad_phase=r["broad_phase"]), flush=True)
-        mem = "-" if r["memory_gib"] is None else f"{r['memory_gib']:.1f}"
         print(f"| {r['num_envs']} | {r['env_steps_per_s']:,.0f} | {r['physics_steps_per_s']:,.0f} | "
-              f"{r['ppo_iteration_s']:.3f} | {r['ppo_env_steps_per_s']:,.0f} | {mem} | {r['build_s']:.1f} |",
-              flush=True)
+              f"{r['ppo_iteration_s']:.3f} | {r['ppo_env_steps_per_s']:,.0f} | {memory_cell(r['memory_gib'])} | "
+              f"{r['build_s']:.1f} |", flush=True)
 
 
 if __name__ == "__main__":

@@ -22,7 +22,7 @@ import torch
 
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
-from benchmarks.env_throughput import gpu_memory_gib, sync  # noqa: E402
+from benchmarks.env_throughput import gpu_memory_gib, memory_cell, time_env_steps, time_iterations  # noqa: E402
 
 DEFAULT_TEACHERS = ["logs/squid_triangle", "logs/squid_circle", "logs/squid_half_circle", "logs/squid_gap"]
 
@@ -45,24 +45,10 @@ def bench(num_envs: int, device: str, steps: int, iterations: int, teachers: lis
     t0 = time.perf_counter()
     env = task_registry.get("squid_mixed").env_class(env_cfg)
     build_s = time.perf_counter() - t0
-    actions = torch.zeros(num_envs, env.num_actions, device=env.device)
-    with torch.inference_mode():
-        for _ in range(10):  # warm-up: graph replays, allocator
-            env.step(actions)
-        sync(env.device)
-        t0 = time.perf_counter()
-        for _ in range(steps):
-            env.step(0.3 * torch.randn_like(actions))
-        sync(env.device)
-    step_s = (time.perf_counter() - t0) / steps
+    step_s = time_env_steps(env, steps)
     specs = resolve_teachers(teachers, list(cfg.runner.tunnel_classes), verbose=False)
     runner = DAggerRunner(env, cfg, specs, log_dir=None, device=str(env.device))
-    runner.learn(1)  # warm-up iteration: the buffer's first fill, cuDNN's algorithm search
-    sync(env.device)
-    t0 = time.perf_counter()
-    runner.learn(iterations)
-    sync(env.device)
-    it_s = (time.perf_counter() - t0) / iterations
+    it_s = time_iterations(runner, iterations)
     n_steps = int(cfg.runner.num_steps_per_env)
     return {"num_envs": num_envs, "env_steps_per_s": num_envs / step_s, "dagger_iteration_s": it_s,
             "dagger_env_steps_per_s": num_envs * n_steps / it_s, "build_s": build_s,
@@ -86,9 +72,8 @@ def main() -> None:
           "| build [s] |\n|---:|---:|---:|---:|---:|---:|", flush=True)
     for n in a.num_envs:  # each row as soon as it is measured: a cut-off run keeps its rows
         r = bench(n, a.device, a.steps, a.iterations, a.teachers, a.overrides)
-        mem = "-" if r["memory_gib"] is None else f"{r['memory_gib']:.1f}"
         print(f"| {n} | {r['env_steps_per_s']:,.0f} | {r['dagger_iteration_s']:.3f} | "
-              f"{r['dagger_env_steps_per_s']:,.0f} | {mem} | {r['build_s']:.1f} |", flush=True)
+              f"{r['dagger_env_steps_per_s']:,.0f} | {memory_cell(r['memory_gib'])} | {r['build_s']:.1f} |", flush=True)
 
 
 if __name__ == "__main__":

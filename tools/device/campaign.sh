@@ -33,5 +33,5 @@ sleep 3
 RESUME=1 HARD_LIMIT=$limit bash tools/device/train.sh "$budget" > /tmp/campaign_train.txt 2>&1
 wait
 cat /tmp/campaign_distill.txt
-[ -f /tmp/campaign_ablation.txt ] && [ "${ABLATION:-}" = single_teacher ] && cat /tmp/campaign_ablation.txt
+[ "${ABLATION:-}" = single_teacher ] && cat /tmp/campaign_ablation.txt
 cat /tmp/campaign_train.txt
