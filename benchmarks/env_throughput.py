@@ -73,7 +73,8 @@ def bench(task: str, num_envs: int, device: str, steps: int, ppo_iterations: int
     env_cfg, train_cfg = task_registry.get_cfgs(task)
     env_cfg.env.num_envs = num_envs
     env_cfg.sim.device = device
-    apply_overrides(env_cfg, list(overrides), "env")
+    apply_overrides(env_cfg, [o for o in overrides if not o.startswith("train.")], "env")
+    apply_overrides(train_cfg, [o[len("train."):] for o in overrides if o.startswith("train.")], "train")
     t0 = time.perf_counter()
     env, _, _ = make_env(task, env_cfg=env_cfg, train_cfg=train_cfg)
     build_s = time.perf_counter() - t0
@@ -97,7 +98,8 @@ def main() -> None:
     p.add_argument("--device", default="cuda:0" if torch.cuda.is_available() else "cpu")
     p.add_argument("--steps", type=int, default=200, help="timed env steps")
     p.add_argument("--ppo_iterations", type=int, default=3, help="timed PPO iterations")
-    p.add_argument("overrides", nargs="*", help="env config overrides, e.g. depth.enable=True tunnel.collision=mesh")
+    p.add_argument("overrides", nargs="*", help="config overrides: env ones as depth.enable=True tunnel.collision=mesh, "
+                   "train ones with their prefix, e.g. train.runner.update_graph=False")
     a = p.parse_args()
     card = torch.cuda.get_device_name(0) if a.device.startswith("cuda") else f"CPU ({os.cpu_count()} cores)"
     label = a.task + (" " + " ".join(a.overrides) if a.overrides else "")

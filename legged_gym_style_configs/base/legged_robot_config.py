@@ -204,3 +204,7 @@ class LeggedRobotCfgPPO(BaseConfig):
         # continues bit for bit on the CPU (docs/TRAINING.md). 7-9 kB per env: ~30 MB at 4096 envs, more than a
         # device call brings back per file (16 MiB), hence off by default; interval checkpoints never hold it
         exact_resume = False
+        # True: PPO's update keeps its learning rate and loss sums on the device (one host read per update instead
+        # of four per mini-batch) and, on CUDA, replays each mini-batch step as one captured graph
+        # (squid.rl.ppo_update; the same update as rsl-rl's to float rounding). False: rsl-rl's PPO.update
+        update_graph = True

@@ -153,12 +153,13 @@ class DAgger:
         self._aggregate_rollout()
         good = copy.deepcopy(self.save())  # the student before this update: restored if the update diverges
         self.student.update_normalization(self.rollout["proprio"].flatten(0, 1))
-        sums, counts = torch.zeros(len(TUNNEL_CLASSES)), torch.zeros(len(TUNNEL_CLASSES))
+        sums, counts = (torch.zeros(len(TUNNEL_CLASSES), device=self.device) for _ in range(2))
         for _ in range(int(self.alg_cfg.num_mini_batches)):
             batch = self.buffer.sample(int(self.alg_cfg.mini_batch_chunks), self.sample_generator)
             s, c = self.update_batch(batch)
             sums, counts = sums + s, counts + c
-        stats["behavior"] = float(sums.sum() / counts.sum().clamp(min=1))
+        sums, counts = sums.tolist(), counts.tolist()  # the update's one read of its losses
+        stats["behavior"] = sum(sums) / max(sum(counts), 1.0)
         if not math.isfinite(stats["behavior"]) or not all_finite(list(self.student.parameters())):
             self.load(good)
             what = "loss" if not math.isfinite(stats["behavior"]) else "weight"
@@ -166,7 +167,7 @@ class DAgger:
         self.beta_schedule.observe(stats["action_error"])
         for k, name in enumerate(TUNNEL_CLASSES):
             if counts[k] > 0:
-                stats[f"behavior/{name}"] = float(sums[k] / counts[k])
+                stats[f"behavior/{name}"] = sums[k] / counts[k]
         return stats
 
     def update_batch(self, batch: dict[str, torch.Tensor]) -> tuple[torch.Tensor, torch.Tensor]:
@@ -185,19 +186,21 @@ class DAgger:
         hidden = batch["hidden"].to(self.device).transpose(0, 1).contiguous()
         steps, window = seq["label"].shape[0], int(self.alg_cfg.gradient_length)
         burn_in = int(self.alg_cfg.burn_in_steps)
-        sums, counts = torch.zeros(len(TUNNEL_CLASSES)), torch.zeros(len(TUNNEL_CLASSES))
+        sums = torch.zeros(len(TUNNEL_CLASSES), device=self.device)
+        counts = torch.zeros(len(TUNNEL_CLASSES), device=self.device)
         for start in range(0, steps, window):
             sl = slice(start, start + window)
             actions, hidden = self.student.forward_sequence(
                 seq["proprio"][sl], seq["depth"][sl], hidden, seq["done"][sl])
             per_step = self.action_loss(actions, seq["label"][sl])  # (window, B)
-            learn = torch.arange(start, start + per_step.shape[0], device=self.device) >= burn_in
-            if learn.any():
+            first = max(burn_in - start, 0)  # the window's first step past the burn-in (known on the host: no read)
+            if first < per_step.shape[0]:
+                learned = per_step[first:]
                 if train:
-                    self._gradient_step(per_step[learn].mean())
-                cls = seq["tunnel_class"][sl][learn].flatten().cpu()
-                sums.index_add_(0, cls, per_step[learn].detach().flatten().cpu().float())
-                counts.index_add_(0, cls, torch.ones(cls.numel()))
+                    self._gradient_step(learned.mean())
+                cls = seq["tunnel_class"][sl][first:].flatten().long()
+                sums.index_add_(0, cls, learned.detach().flatten().float())
+                counts.index_add_(0, cls, torch.ones(cls.numel(), device=self.device))
             hidden = hidden.detach()  # truncated BPTT
         return sums, counts
 

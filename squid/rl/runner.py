@@ -16,6 +16,7 @@ from rsl_rl.runners import OnPolicyRunner
 
 from squid.rl.base import NonFiniteLoss, RunnerBase, all_finite, init_distributed, non_finite_keys
 from squid.rl.episode_log import NanWatch, SquidLogger
+from squid.rl.ppo_update import PPOUpdate, unsupported
 
 # what a resume loads by default; a release checkpoint (no optimizer state) turns "optimizer" off
 LOAD_ALL = {"actor": True, "critic": True, "optimizer": True, "iteration": True, "rnd": True}
@@ -35,6 +36,18 @@ class SquidOnPolicyRunner(RunnerBase, OnPolicyRunner):
         self._obs = None
         SquidLogger.adopt(self.logger)
         self._nan_watch = NanWatch()
+        self.fast_update = self._make_fast_update(self.cfg.get("update_graph", True))
+
+    def _make_fast_update(self, wanted: bool) -> PPOUpdate | None:
+        """Return the read-free PPO update (``squid.rl.ppo_update``; a CUDA graph on CUDA) unless turned off
+        (``train.runner.update_graph=False``) or the algorithm uses what it does not cover (then rsl-rl's)."""
+        if not wanted:
+            return None
+        why = unsupported(self.alg)
+        if why:
+            print(f"[train] rsl-rl's own PPO update: the read-free one does not cover {why}")
+            return None
+        return PPOUpdate(self.alg)
 
     def _configure_multi_gpu(self) -> None:
         """Set rsl-rl's rank attributes from ``init_distributed`` (which also joins the process group)."""
@@ -105,7 +118,7 @@ class SquidOnPolicyRunner(RunnerBase, OnPolicyRunner):
 
         def update():
             good = copy.deepcopy(self.alg.save())  # weights and optimizer before this update (small MLPs)
-            loss = self.alg.update()
+            loss = self.fast_update.update() if self.fast_update else self.alg.update()
             bad = non_finite_keys(loss)
             params = [p for m in (self.alg.actor, self.alg.critic) for p in m.parameters()]
             if bad or not all_finite(params):
@@ -117,8 +130,10 @@ class SquidOnPolicyRunner(RunnerBase, OnPolicyRunner):
 
     # ------------------------------------------------------------------------------------------ checkpoints
     def checkpoint_state(self) -> dict:
-        """Return rsl-rl's PPO state: actor, critic, optimizer."""
-        return self.alg.save()
+        """Return rsl-rl's PPO state: actor, critic, optimizer (as a plain Adam writes it: see ``PPOUpdate.portable``)."""
+        saved = self.alg.save()
+        saved["optimizer_state_dict"] = PPOUpdate.portable(saved["optimizer_state_dict"])
+        return saved
 
     def load(self, path: str, load_cfg: dict | None = None, strict: bool = True, map_location: str | None = None):
         """Load a checkpoint, and restore the env's saved state when the env supports it; return its infos.

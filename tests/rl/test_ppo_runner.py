@@ -238,22 +238,29 @@ def test_train_py_max_time_stops_early_with_a_resumable_checkpoint(tmp_path):
     assert "time budget of 0 s used up" in proc.stdout
 
 
-def test_a_diverged_update_stops_the_run_with_the_last_good_weights_saved(go2_env, tmp_path, monkeypatch):
+@pytest.mark.parametrize("update_graph", [True, False])  # squid.rl.ppo_update's update, rsl-rl's PPO.update
+def test_a_diverged_update_stops_the_run_with_the_last_good_weights_saved(go2_env, tmp_path, monkeypatch,
+                                                                          update_graph):
     """The second update turns a weight into NaN: the run stops naming iteration 1, model_0 holds finite weights."""
     from rsl_rl.algorithms import PPO
 
-    original, calls = PPO.update, []
+    from squid.rl.ppo_update import PPOUpdate
+
+    owner = PPOUpdate if update_graph else PPO
+    original, calls = owner.update, []
 
     def diverging_update(self):
         out = original(self)
         calls.append(1)
         if len(calls) == 2:
+            alg = self.alg if update_graph else self
             with torch.no_grad():
-                next(self.actor.parameters()).fill_(float("nan"))
+                next(alg.actor.parameters()).fill_(float("nan"))
         return out
 
-    monkeypatch.setattr(PPO, "update", diverging_update)
-    runner = SquidOnPolicyRunner(go2_env, _small_runner_dict(), log_dir=str(tmp_path), device="cpu")
+    monkeypatch.setattr(owner, "update", diverging_update)
+    runner = SquidOnPolicyRunner(go2_env, {**_small_runner_dict(), "update_graph": update_graph},
+                                 log_dir=str(tmp_path), device="cpu")
     with pytest.raises(NonFiniteLoss, match="iteration 1: PPO update gave a non-finite weight") as err:
         runner.learn(num_learning_iterations=3)
     assert "model_0.pt" in str(err.value)

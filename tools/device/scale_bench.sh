@@ -9,10 +9,16 @@ set -u
 source tools/device/common.sh
 f="$OUT/scale_bench.txt"
 nvidia-smi --query-gpu=name,memory.total,driver_version --format=csv,noheader | tee "$f"
-keep() { grep --line-buffered -E "^\||on NVIDIA|Error|Traceback" | grep -v '^Module' | tee -a "$f"; }
+keep() { grep --line-buffered -E "^\||on NVIDIA|Error|Traceback|update graph" | grep -v '^Module' | tee -a "$f"; }
+# PPO's update alone (no env: seconds): rsl-rl's against squid.rl.ppo_update's read-free and graph updates
+timeout ${ROW_TIMEOUT:-150} python3 benchmarks/ppo_update.py --num_envs ${UPDATE_ENVS:-4096 16384} --device cuda:0 2>&1 | keep
 for n in ${CIRCLE_ENVS:-4096 16384 1024 8192}; do  # the two rows most wanted first: a call can end mid-table
   timeout ${ROW_TIMEOUT:-150} python3 benchmarks/env_throughput.py --task squid_circle --num_envs $n --device cuda:0 \
     --steps 30 --ppo_iterations 3 2>&1 | keep
+done
+for n in ${EAGER_UPDATE_ENVS:-4096}; do  # the same row with rsl-rl's PPO update: the update graph's end-to-end gain
+  timeout ${ROW_TIMEOUT:-150} python3 benchmarks/env_throughput.py --task squid_circle --num_envs $n --device cuda:0 \
+    --steps 30 --ppo_iterations 3 train.runner.update_graph=False 2>&1 | keep
 done
 timeout ${ROW_TIMEOUT:-150} python3 benchmarks/env_throughput.py --task go2_flat --num_envs 4096 --device cuda:0 \
   --steps 30 --ppo_iterations 3 2>&1 | keep
