@@ -272,7 +272,8 @@ class PPOUpdate:
         self._graph.replay()
         replayed = [p.detach().clone() for p, _ in snap["params"]] + [self._lr.clone(), self._sums.clone()]
         self._restore(snap)
-        self._step(zero_grad=True)
+        self.alg.optimizer.zero_grad(set_to_none=False)  # in place: the gradients stay the graph's tensors
+        self._step(zero_grad=False)
         eager = [p.detach().clone() for p, _ in snap["params"]] + [self._lr.clone(), self._sums.clone()]
         self._restore(snap)
         worst = max(float((a - b).abs().max() / (b.abs().max() + 1e-6)) for a, b in zip(replayed, eager))
