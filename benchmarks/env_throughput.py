@@ -52,14 +52,43 @@ def time_env_steps(env, steps: int) -> float:
     return (time.perf_counter() - t0) / steps
 
 
-def time_iterations(runner, iterations: int) -> float:
-    """Return the seconds per ``runner.learn`` iteration over ``iterations``, after one warm-up iteration."""
+def time_iterations(runner, iterations: int, updater=None) -> tuple[float, float | None]:
+    """Return (seconds per ``runner.learn`` iteration, seconds per update of ``updater``) over ``iterations``,
+    after one warm-up iteration.
+
+    ``updater`` is the object whose ``update()`` the runner calls (PPO's ``fast_update`` or ``alg``, DAgger's
+    ``alg``); its update is timed between two synchronisations, which the runners' own reads around the update
+    (the rollout's NaN check, the weights' finiteness check) already imply, so the iteration time is the same.
+    """
     runner.learn(1)  # warm-up: graph capture, the first buffer fill, cuDNN's algorithm search
     sync(runner.env.device)
-    t0 = time.perf_counter()
-    runner.learn(iterations)
-    sync(runner.env.device)
-    return (time.perf_counter() - t0) / iterations
+    spent = []
+    if updater is not None:
+        inner = updater.update
+
+        def timed(*args, **kwargs):
+            sync(runner.env.device)
+            t = time.perf_counter()
+            out = inner(*args, **kwargs)
+            sync(runner.env.device)
+            spent.append(time.perf_counter() - t)
+            return out
+
+        updater.update = timed
+    try:
+        t0 = time.perf_counter()
+        runner.learn(iterations)
+        sync(runner.env.device)
+        total = time.perf_counter() - t0
+    finally:
+        if updater is not None:
+            del updater.update  # the instance attribute: the method shows through again
+    return total / iterations, (sum(spent) / len(spent) if spent else None)
+
+
+def seconds_cell(s: float | None) -> str:
+    """Return a table cell for a time in seconds ("-" when not measured)."""
+    return "-" if s is None else f"{s:.3f}"
 
 
 def bench(task: str, num_envs: int, device: str, steps: int, ppo_iterations: int, overrides=()) -> dict:
@@ -80,12 +109,12 @@ def bench(task: str, num_envs: int, device: str, steps: int, ppo_iterations: int
     build_s = time.perf_counter() - t0
     step_s = time_env_steps(env, steps)
     runner = SquidOnPolicyRunner(env, ppo_runner_dict(train_cfg), log_dir=None, device=str(env.device))
-    it_s = time_iterations(runner, ppo_iterations)
+    it_s, update_s = time_iterations(runner, ppo_iterations, runner.fast_update or runner.alg)
     n_steps = train_cfg.runner.num_steps_per_env
     return {
         "task": task + (" " + " ".join(overrides) if overrides else ""), "num_envs": num_envs, "device": device, "build_s": build_s,
         "env_steps_per_s": num_envs / step_s, "physics_steps_per_s": num_envs * env.cfg.control.decimation / step_s,
-        "ppo_iteration_s": it_s, "ppo_env_steps_per_s": num_envs * n_steps / it_s,
+        "ppo_iteration_s": it_s, "ppo_update_s": update_s, "ppo_env_steps_per_s": num_envs * n_steps / it_s,
         "broad_phase": env.scene.broad_phase, "memory_gib": gpu_memory_gib(env.device),
     }
 
@@ -104,14 +133,14 @@ def main() -> None:
     card = torch.cuda.get_device_name(0) if a.device.startswith("cuda") else f"CPU ({os.cpu_count()} cores)"
     label = a.task + (" " + " ".join(a.overrides) if a.overrides else "")
     header = (f"\n{label} on {card}, torch {torch.__version__}, broad phase {{broad_phase}}\n\n"
-              "| envs | env-steps/s | physics steps/s | PPO iteration [s] | PPO env-steps/s (collect+learn) "
-              "| GPU memory [GiB] | build [s] |\n|---:|---:|---:|---:|---:|---:|---:|")
+              "| envs | env-steps/s | physics steps/s | PPO iteration [s] | of it the update [s] "
+              "| PPO env-steps/s (collect+learn) | GPU memory [GiB] | build [s] |\n|---:|---:|---:|---:|---:|---:|---:|---:|")
     for i, n in enumerate(a.num_envs):  # each row as soon as it is measured: a cut-off run keeps its rows
         r = bench(a.task, n, a.device, a.steps, a.ppo_iterations, a.overrides)
         if i == 0:
             print(header.format(broad_phase=r["broad_phase"]), flush=True)
         print(f"| {r['num_envs']} | {r['env_steps_per_s']:,.0f} | {r['physics_steps_per_s']:,.0f} | "
-              f"{r['ppo_iteration_s']:.3f} | {r['ppo_env_steps_per_s']:,.0f} | {memory_cell(r['memory_gib'])} | "
+              f"{r['ppo_iteration_s']:.3f} | {seconds_cell(r['ppo_update_s'])} | {r['ppo_env_steps_per_s']:,.0f} | {memory_cell(r['memory_gib'])} | "
               f"{r['build_s']:.1f} |", flush=True)
 
 

@@ -22,7 +22,8 @@ import torch
 
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
-from benchmarks.env_throughput import gpu_memory_gib, memory_cell, time_env_steps, time_iterations  # noqa: E402
+from benchmarks.env_throughput import (  # noqa: E402
+    gpu_memory_gib, memory_cell, seconds_cell, time_env_steps, time_iterations)
 
 DEFAULT_TEACHERS = ["logs/squid_triangle", "logs/squid_circle", "logs/squid_half_circle", "logs/squid_gap"]
 
@@ -48,9 +49,9 @@ def bench(num_envs: int, device: str, steps: int, iterations: int, teachers: lis
     step_s = time_env_steps(env, steps)
     specs = resolve_teachers(teachers, list(cfg.runner.tunnel_classes), verbose=False)
     runner = DAggerRunner(env, cfg, specs, log_dir=None, device=str(env.device))
-    it_s = time_iterations(runner, iterations)
+    it_s, update_s = time_iterations(runner, iterations, runner.alg)
     n_steps = int(cfg.runner.num_steps_per_env)
-    return {"num_envs": num_envs, "env_steps_per_s": num_envs / step_s, "dagger_iteration_s": it_s,
+    return {"num_envs": num_envs, "env_steps_per_s": num_envs / step_s, "dagger_iteration_s": it_s, "dagger_update_s": update_s,
             "dagger_env_steps_per_s": num_envs * n_steps / it_s, "build_s": build_s,
             "memory_gib": gpu_memory_gib(env.device)}
 
@@ -68,11 +69,11 @@ def main() -> None:
     card = torch.cuda.get_device_name(0) if a.device.startswith("cuda") else f"CPU ({os.cpu_count()} cores)"
     print(f"\nstudent env (squid_mixed + depth{' ' + ' '.join(a.overrides) if a.overrides else ''}) and DAgger on "
           f"{card}, torch {torch.__version__}\n\n"
-          "| envs | env-steps/s | DAgger iteration [s] | DAgger env-steps/s (collect+update) | GPU memory [GiB] "
-          "| build [s] |\n|---:|---:|---:|---:|---:|---:|", flush=True)
+          "| envs | env-steps/s | DAgger iteration [s] | of it the update [s] | DAgger env-steps/s (collect+update) "
+          "| GPU memory [GiB] | build [s] |\n|---:|---:|---:|---:|---:|---:|---:|", flush=True)
     for n in a.num_envs:  # each row as soon as it is measured: a cut-off run keeps its rows
         r = bench(n, a.device, a.steps, a.iterations, a.teachers, a.overrides)
-        print(f"| {n} | {r['env_steps_per_s']:,.0f} | {r['dagger_iteration_s']:.3f} | "
+        print(f"| {n} | {r['env_steps_per_s']:,.0f} | {r['dagger_iteration_s']:.3f} | {seconds_cell(r['dagger_update_s'])} | "
               f"{r['dagger_env_steps_per_s']:,.0f} | {memory_cell(r['memory_gib'])} | {r['build_s']:.1f} |", flush=True)
 
 
