@@ -101,6 +101,10 @@ class SquidStudentCfg(BaseConfig):
         exact_resume = False
         tunnel_classes = ["triangle", "circle", "half_circle", "gap"]  # classes distilled; one teacher each
         single_teacher = ""  # ablation: a class name (e.g. "circle") whose expert supervises every class
+        # Table IV's expert ablations: "two_layer_map" or "no_procedural_generation" distils from the
+        # squid_<class>_<ablation> experts (with env.height_scan.ceiling_layer=True for the two-layer ones);
+        # "" from the full SQUID's, skipping ablation experts found beside them (docs/DISTILLATION.md)
+        teacher_ablation = ""
         teachers = []  # teacher checkpoints (distill.py --teachers resolves them and records them here)
         export_on_finish = True  # TorchScript + ONNX of the student in <run>/exported
         # share of the envs that always execute the student, and as many that always execute the teacher (beta

@@ -181,6 +181,40 @@ class ExpertsCfg(MixedCfg):
         num_cols = 64  # 16 course variants per class, as each expert's own grid
 
 
+# Table IV's ablations that change the experts (the third, a single teacher, changes only the distillation):
+# each is a switch on an expert's (or squid_experts') config, registered as squid_<class>_<ablation> and
+# squid_experts_<ablation>, with runs in logs/squid_<class>_<ablation>/
+FIXED_COURSE_SEED = 7  # the one geometry per class and difficulty row of the no-procedural-generation ablation
+
+
+def two_layer_map(base: type) -> type:
+    """The teachers' height scan with a ceiling layer (floor + ceiling heights, 216 values; the paper's two-layer
+    elevation-map ablation)."""
+
+    class Cfg(base):
+        class height_scan(base.height_scan):
+            ceiling_layer = True
+
+    Cfg.__name__ = f"{base.__name__}TwoLayerMap"
+    return Cfg
+
+
+def no_procedural_generation(base: type) -> type:
+    """One fixed course per class and difficulty row (one grid column per class, a fixed grid seed) instead of
+    procedurally generated variants (the paper: "one fixed geometry per class")."""
+
+    class Cfg(base):
+        class tunnel(base.tunnel):
+            num_cols = len(base.tunnel.tunnel_classes)
+            seed = FIXED_COURSE_SEED
+
+    Cfg.__name__ = f"{base.__name__}NoProceduralGeneration"
+    return Cfg
+
+
+EXPERT_ABLATIONS = {"two_layer_map": two_layer_map, "no_procedural_generation": no_procedural_generation}
+
+
 class TunnelRobotCfgPPO(Go2FlatCfgPPO):
     class runner(Go2FlatCfgPPO.runner):
         experiment_name = "squid_circle"

@@ -103,13 +103,22 @@ def single_teacher_specs(patterns: list[str], teacher_class: str, tunnel_classes
     return [replace(spec, tunnel_class=c) for c in tunnel_classes]
 
 
+def expert_ablation(task: str) -> str:
+    """Return the Table IV expert ablation a run's task trains (``squid_<class>_<ablation>``), or ""."""
+    from legged_gym_style_configs.squid.tunnel_config import EXPERT_ABLATIONS
+
+    return next((a for a in EXPERT_ABLATIONS if str(task).endswith(f"_{a}")), "")
+
+
 def resolve_teachers(patterns: list[str], tunnel_classes=TUNNEL_CLASSES, verbose: bool = True,
-                     skipped_why: str = "is not distilled") -> list[TeacherSpec]:
+                     skipped_why: str = "is not distilled", ablation: str = "") -> list[TeacherSpec]:
     """Return one teacher per tunnel class (in ``tunnel_classes`` order) from paths/globs, or raise TeacherError.
 
     A path is a checkpoint file ``model_<it>.pt``, a run folder (its latest checkpoint) or an experiment folder
     (its latest run; skipped with a note when that run is not a tunnel expert, so ``logs/*`` works next to
-    other experiments). A run or checkpoint named directly must be a tunnel expert.
+    other experiments). A run or checkpoint named directly must be a tunnel expert. Only experts of
+    ``ablation`` count ("": the full SQUID's; "two_layer_map" or "no_procedural_generation": Table IV's
+    ``squid_<class>_<ablation>`` runs); the others are skipped with a note, so ``logs/*`` works beside them.
     """
     unknown = [c for c in tunnel_classes if c not in TUNNEL_CLASSES]
     if unknown:
@@ -123,6 +132,12 @@ def resolve_teachers(patterns: list[str], tunnel_classes=TUNNEL_CLASSES, verbose
         if spec.tunnel_class not in tunnel_classes:
             notes.append(f"skipped {spec.checkpoint}: class '{spec.tunnel_class}' {skipped_why}")
             continue
+        if expert_ablation(spec.task) != ablation:
+            have = expert_ablation(spec.task)
+            what = f"a '{have}' ablation expert" if have else f"not a '{ablation}' ablation expert"
+            notes.append(f"skipped {spec.run_dir}: {what} (task {spec.task}); "
+                         f"train.runner.teacher_ablation='{have}' distils from those")
+            continue
         old = by_class.get(spec.tunnel_class)
         if old is not None and os.path.realpath(old.checkpoint) != os.path.realpath(spec.checkpoint):
             raise TeacherError(f"two teachers claim tunnel class '{spec.tunnel_class}': "
@@ -134,5 +149,7 @@ def resolve_teachers(patterns: list[str], tunnel_classes=TUNNEL_CLASSES, verbose
     missing = [c for c in tunnel_classes if c not in by_class]
     if missing:
         found = ", ".join(f"{c}={s.run_dir}" for c, s in by_class.items()) or "none"
-        raise TeacherError(f"no teacher for tunnel class {', '.join(repr(c) for c in missing)} (found: {found})")
+        skipped = "".join(f"; {n}" for n in notes if "ablation expert" in n)
+        raise TeacherError(f"no teacher for tunnel class {', '.join(repr(c) for c in missing)} (found: {found}"
+                           f"{skipped})")
     return [by_class[c] for c in tunnel_classes]

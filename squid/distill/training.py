@@ -73,7 +73,8 @@ def distill(args) -> str:
     if r.single_teacher:  # ablation: one expert (the paper: the circle expert) supervises every class
         specs = single_teacher_specs(teachers, r.single_teacher, list(r.tunnel_classes), verbose=rank == 0)
     else:
-        specs = resolve_teachers(teachers, list(r.tunnel_classes), verbose=rank == 0)
+        specs = resolve_teachers(teachers, list(r.tunnel_classes), verbose=rank == 0,
+                                 ablation=getattr(r, "teacher_ablation", ""))
     r.teachers = [s.checkpoint for s in specs]  # the resolved checkpoints, so the run can be repeated exactly
     for line in [f"teacher {s.tunnel_class:<12} {s.checkpoint} (task {s.task})" for s in specs] + [
             f"warning: {w}" for w in teacher_cfg_warnings(specs, class_to_dict(env_cfg))]:

@@ -172,6 +172,7 @@ def train_experts(args) -> list[str]:
     The shared env takes ``squid_experts``' config and the CLI (``--num_envs`` counts all classes' envs). Each
     class trains with the PPO config of ``squid_<class>`` (with ``--resume``: that of its latest run) and the
     CLI's ``train.`` overrides, and writes ``logs/squid_<class>/<date>/`` as its own ``train.py`` run would.
+    ``squid_experts_<ablation>`` (Table IV) trains ``squid_<class>_<ablation>`` the same way.
     """
     from squid.envs import task_registry
 
@@ -188,8 +189,9 @@ def train_experts(args) -> list[str]:
     class_args = copy.copy(args)
     class_args.num_envs = int(env_cfg.env.num_envs) // len(classes)
     class_args.overrides = [o for o in args.overrides if o.startswith("train.")]
+    suffix = args.task[len("squid_experts"):]  # "" or "_<ablation>"
     for c in classes:
-        task = f"squid_{c}"
+        task = f"squid_{c}{suffix}"
         e_cfg, t_cfg = task_registry.get_cfgs(task)
         if train_cfg.runner.resume:
             run = find_run(t_cfg.runner.experiment_name, -1)
@@ -207,7 +209,7 @@ def train_experts(args) -> list[str]:
     log_dirs = {}
     for c in classes:
         log_dirs[c] = new_run_dir(train_cfgs[c].runner.experiment_name, train_cfgs[c].runner.run_name)
-        save_run_config(log_dirs[c], f"squid_{c}", env_cfgs[c], train_cfgs[c])
+        save_run_config(log_dirs[c], f"squid_{c}{suffix}", env_cfgs[c], train_cfgs[c])
     runner_cfgs = {c: ppo_runner_dict(train_cfgs[c]) for c in classes}
     try:
         runner = MultiExpertRunner(env, classes, runner_cfgs, env_cfgs, log_dirs, device=str(env.device))

@@ -28,7 +28,7 @@ def train(args) -> str:
     from squid.envs import task_registry
     from squid.rl.runner import SquidOnPolicyRunner
 
-    if args.task == "squid_experts":  # every expert in one process, one run folder per class
+    if args.task.startswith("squid_experts"):  # every expert in one process, one run folder per class
         from squid.rl.multi_expert import train_experts
 
         return ", ".join(train_experts(args))

@@ -22,6 +22,21 @@ def test_resolve_from_experiment_glob_skips_non_experts(logs):
     assert all(s.checkpoint.endswith("model_10.pt") for s in specs)  # the latest checkpoint
 
 
+def test_ablation_experts_beside_the_full_sets_own_teachers(logs):
+    """``logs/*`` holding Table IV's squid_<class>_two_layer_map experts beside the full SQUID's: each set is
+    taken only when asked for (train.runner.teacher_ablation), the other is skipped with a note."""
+    for k, c in enumerate(TUNNEL_CLASSES):
+        write_teacher(logs, f"{c}_two_layer_map", 50.0 + k, env_cfg={"tunnel": {"tunnel_classes": [c]}})
+    pattern = [os.path.join(logs, "*")]
+    full = resolve_teachers(pattern, verbose=False)
+    assert [s.task for s in full] == [f"squid_{c}" for c in TUNNEL_CLASSES]
+    ablated = resolve_teachers(pattern, verbose=False, ablation="two_layer_map")
+    assert [s.task for s in ablated] == [f"squid_{c}_two_layer_map" for c in TUNNEL_CLASSES]
+    assert [s.tunnel_class for s in ablated] == list(TUNNEL_CLASSES)
+    with pytest.raises(TeacherError, match="not a 'no_procedural_generation' ablation expert"):
+        resolve_teachers(pattern, verbose=False, ablation="no_procedural_generation")
+
+
 def test_resolve_named_checkpoint_and_run(logs):
     ckpt = os.path.join(logs, "squid_circle", "2026-01-01_00-00-00", "model_5.pt")
     others = [os.path.join(logs, f"squid_{c}", "2026-01-01_00-00-00") for c in TUNNEL_CLASSES if c != "circle"]

@@ -172,6 +172,25 @@ def test_train_resumes_each_task_with_its_own_flags(device_tree):
     assert "env.tunnel.block_floor=0.85" in tri and "block_floor" not in vrl
 
 
+def test_train_starts_then_resumes_the_ablation_experts_in_one_process(device_tree):
+    """squid_experts_<ablation>: the first leg (no runs) starts fresh, a later one resumes; the no-procedural-
+    generation grid keeps one column per class; the four ablation experiments' checkpoints come back."""
+    task = "squid_experts_no_procedural_generation"
+    (call,) = [c for c in _run(device_tree, "train.sh", "300", TASKS=f"{task}:8192", RESUME="1") if "train.py" in c]
+    assert f"--task={task}" in call and "--resume" not in call and "env.tunnel.num_cols=4" in call
+    for c in CLASSES:  # a leg's runs, as the device keeps them
+        d = device_tree / "squid_logs" / f"squid_{c}_no_procedural_generation" / "2026-12-24_10-00-00"
+        d.mkdir(parents=True)
+        (d / "config.json").write_text("{}")
+        (d / "model_5.pt").write_text("")
+    (call,) = [c for c in _run(device_tree, "train.sh", "300", TASKS=f"{task}:8192", RESUME="1") if "train.py" in c]
+    assert "--resume" in call and "--load_run" not in call
+    back = sorted(f for f in os.listdir(device_tree / "out") if f.endswith(".pt"))
+    assert back == sorted(f"squid_{c}_no_procedural_generation__2026-12-24_10-00-00__model_5.pt" for c in CLASSES)
+    (call,) = [c for c in _run(device_tree, "train.sh", "300", TASKS="squid_gap_two_layer_map:2048") if "train.py" in c]
+    assert "env.tunnel.num_cols=16" in call
+
+
 def _git(repo, *args: str) -> str:
     return subprocess.run(["git", "-C", str(repo), *args], check=True, capture_output=True, text=True).stdout
 

@@ -15,12 +15,17 @@ for tn in $tasks; do
   flags=""
   if [ "${RESUME:-0}" = 1 ] && [ -n "$(latest_run $task)" ]; then flags="--resume --load_run $(basename $(latest_run $task))"; fi
   # squid_experts (every expert in one process) resumes each class's latest run itself
-  [ "$task" = squid_experts ] && [ "${RESUME:-0}" = 1 ] && flags="--resume"
+  # (squid_experts_<ablation> likewise: Table IV's ablation experts, runs in logs/squid_<class>_<ablation>/)
+  # (a first leg of an ablation has no runs yet: it starts fresh)
+  case $task in squid_experts*) flags=""; [ "${RESUME:-0}" = 1 ] && [ -n "$(latest_run squid_triangle${task#squid_experts})" ] \
+    && flags="--resume";; esac
   # tunnel tasks: TUNNEL_FLAGS on top of a resumed run's saved config (its window of 256 boxes before 2026-12-17;
   # 0 sizes the window from the courses: triangle 192, gap 208, half-circle 192, circle 240 since the walls of 2026-12-17;
   # its 4 course variants per row before 2026-12-18: the task configs' num_cols since, docs/DESIGN.md deviation 13;
   # these literals copy TunnelRobotCfg / MixedCfg / ExpertsCfg .tunnel.num_cols, so keep them in step)
-  cols=16; case $task in squid_experts) cols=64;; squid_vrl) cols=32;; esac
+  # (Table IV's no-procedural-generation ablation keeps one column per class: 1, squid_experts_...: 4)
+  cols=16; case $task in squid_experts_no_procedural_generation) cols=4;; *_no_procedural_generation) cols=1;;
+    squid_experts*) cols=64;; squid_vrl) cols=32;; esac
   case $task in squid_*) flags="$flags ${TUNNEL_FLAGS-env.tunnel.window_size=0 env.tunnel.num_cols=$cols}";; esac
   # one task's own flags on top: FLAGS_<task>, e.g. FLAGS_squid_triangle="env.tunnel.block_floor=0.85"
   task_flags="FLAGS_$task"; flags="$flags ${!task_flags:-}"
@@ -35,6 +40,7 @@ for tn in $tasks; do
 done
 wait
 for f in "$SQUID_LOGS_DIR"/train_*.log; do echo "== $f"; grep -E "Learning iteration|time budget|Error|error" "$f" | tail -2; done
-bring_back train $(for tn in $tasks; do t=${tn%%:*}; [ $t = squid_experts ] && t="squid_triangle squid_circle squid_half_circle squid_gap"; echo $t; done)
+bring_back train $(for tn in $tasks; do t=${tn%%:*}; case $t in squid_experts*) s=${t#squid_experts}
+  t="squid_triangle$s squid_circle$s squid_half_circle$s squid_gap$s";; esac; echo $t; done)
 [ "${SAVE_CACHE:-1}" = 1 ] && save_kernel_cache  # SAVE_CACHE=0 when a later step of the call needs the file slot
 ls -la "$OUT"
