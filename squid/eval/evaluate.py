@@ -14,10 +14,12 @@ from squid.tunnels.scenarios import SCENARIOS
 REALWORLD_TRIALS = 10  # squid.eval.scenarios.REALWORLD_TRIALS (not imported here: that pulls in torch)
 
 ABLATION_SWITCHES = {  # how each Table IV ablation run is made; evaluation treats them as any other policy
-    "two_layer_map": "train.py --task=squid_<class>_two_layer_map (or squid_experts_two_layer_map): the ceiling "
-                     "layer on (216-value floor+ceiling scan)",
-    "no_procedural_generation": "train.py --task=squid_<class>_no_procedural_generation (or squid_experts_...): "
-                                "one fixed course per class and difficulty row",
+    "two_layer_map": "train.py --task=squid_experts_two_layer_map (216-value floor+ceiling scan), then distill.py "
+                     "--teachers logs/* train.runner.teacher_ablation=two_layer_map env.height_scan.ceiling_layer=True",
+    "no_procedural_generation": "train.py --task=squid_experts_no_procedural_generation (one fixed course per class "
+                                "and row), then distill.py --teachers logs/* "
+                                "train.runner.teacher_ablation=no_procedural_generation env.tunnel.num_cols=4 "
+                                "env.tunnel.seed=7",
     "single_teacher": "distill.py --teachers logs/squid_circle/<run> (the circle expert labels every class)",
 }
 
