@@ -6,6 +6,7 @@ courses and each env's draws depend on the whole layout (a grid of one band hold
 shows the requested band.
 
     python benchmarks/failure_poses.py logs/squid_triangle/<run> --tunnel_class triangle --band low --trials 50 --seed 0
+    python benchmarks/failure_poses.py logs/squid_student/<run> --scenario real_gap --trials 10 --trace real_gap:0
 
 ``--trace medium:4`` also prints, every ``--trace_every`` steps of the first ``--trace_steps``, the first trial on
 that band's course: what the policy is told (commanded forward speed, yaw rate) and what it does (forward
@@ -31,15 +32,23 @@ def main() -> None:
     p.add_argument("--trials", type=int, default=50)
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--device", default="cpu")
+    p.add_argument("--scenario", default="", help="a real-world scenario (e.g. real_gap) instead of the class's bands")
     p.add_argument("--trace", default="", help="BAND:COURSE, e.g. medium:4: a per-step table of its first trial")
     p.add_argument("--trace_steps", type=int, default=150)
     p.add_argument("--trace_every", type=int, default=5)
-    a = p.parse_args()
+    p.add_argument("overrides", nargs="*", help="env.<path>=value for every trial, e.g. env.tunnel.scenario_approach=False")
+    a = p.parse_intermixed_args()
     from squid.eval.policies import load_policy_run, make_kind
     from squid.eval.protocol import Protocol, build_env, eval_env_cfg, make_layout, start_trials
 
     run = load_policy_run(a.run)
-    prot = Protocol(classes=[a.tunnel_class], trials=a.trials, seed=a.seed, device=a.device)  # every band
+    prot = Protocol(classes=[a.tunnel_class], trials=a.trials, seed=a.seed, device=a.device,
+                    overrides=list(a.overrides))  # every band
+    if a.scenario:  # as evaluate.py --scenarios runs it: its class, its fixed course, one "band" named after it
+        from squid.eval.scenarios import scenario_protocol
+
+        prot = scenario_protocol(prot, a.scenario)
+        a.tunnel_class, a.band = prot.classes[0], "all"
     kind, lay = make_kind(run), make_layout(a.trials, prot.bands, a.seed, prot.max_variants)
     n = len(lay.row)
     env = build_env(kind.eval_task(), eval_env_cfg(run, kind, a.tunnel_class, lay, prot, n))
@@ -68,7 +77,7 @@ def main() -> None:
             if (end >= 0).all():
                 break
     shown = [i for i in range(n) if a.band == "all" or lay.bands[lay.row[i]] == a.band]
-    print(f"{run.checkpoint}: {a.tunnel_class} {a.band}, {len(shown)} trials, seed {a.seed}")
+    print(f"{run.checkpoint}: {a.scenario or a.tunnel_class} {a.band}, {len(shown)} trials, seed {a.seed}")
     print("| band | trial | course | end step | ended by | body | force [N] | floor clr [m] | ceiling clr [m] | roll [deg] "
           "| pitch [deg] | progress [m] |")
     print("|---|---:|---:|---:|---|---|---:|---:|---:|---:|---:|---:|")
