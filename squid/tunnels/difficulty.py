@@ -28,9 +28,10 @@ def check_band(band: str) -> str:
 
 
 def check_difficulty(tunnel_class: str, difficulty: float) -> float:
-    """Return ``difficulty`` as float, or raise ValueError naming it and the class's range."""
-    d_max = profile_type(tunnel_class).d_max()
-    return check_range(f"difficulty (tunnel_class={tunnel_class!r})", difficulty, 0.0, d_max)
+    """Return ``difficulty`` as float, or raise ValueError naming it and the class's range (up to its training
+    maximum: ``d_max``, or ``d_beyond`` for a class that defines sections past Table II)."""
+    d_top = profile_type(tunnel_class).d_train_max()
+    return check_range(f"difficulty (tunnel_class={tunnel_class!r})", difficulty, 0.0, d_top)
 
 
 def profile_from_difficulty(tunnel_class: str, difficulty: float, rng: np.random.Generator,

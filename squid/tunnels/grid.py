@@ -15,7 +15,7 @@ import trimesh
 from . import difficulty as dif
 from .course import Course, CourseOptions, make_course
 from .pieces import ConvexPiece
-from .registry import TUNNEL_CLASSES, check_tunnel_class
+from .registry import TUNNEL_CLASSES, check_tunnel_class, profile_type
 
 
 @dataclass
@@ -76,8 +76,9 @@ def make_grid(
     """Generate a grid of courses: row i at difficulty d_top i / (rows - 1), or at ``bands[i]``.
 
     Columns cycle over ``tunnel_classes``; ``spacing`` (m) is the free space between courses. ``d_top`` is the
-    class's ``DIFFICULTY_MAX`` or, when ``max_difficulty`` names the class, that lower value (training: stop
-    the curriculum where the articulated passability study finds the sections impassable).
+    class's ``DIFFICULTY_MAX`` or, when ``max_difficulty`` names the class, that value: lower (training: stop
+    the curriculum where the articulated passability study finds the sections impassable) or, for a class with
+    sections past Table II (``Profile.d_beyond``: the gap), up to that.
     ``block_floor_by_class`` gives a class its own ``CourseOptions.block_floor`` (a mixed grid whose triangle
     columns rise as the triangle expert's own grid does, while the other classes keep ``options``' floor).
     """
@@ -98,8 +99,9 @@ def make_grid(
     top = dict(dif.DIFFICULTY_MAX)
     for cls, d_top in (max_difficulty or {}).items():
         check_tunnel_class(cls)
-        if not isinstance(d_top, (int, float)) or not 0.0 < d_top <= dif.DIFFICULTY_MAX[cls]:
-            raise ValueError(f"max_difficulty[{cls!r}]={d_top!r} is outside (0, {dif.DIFFICULTY_MAX[cls]}]")
+        limit = profile_type(cls).d_train_max()
+        if not isinstance(d_top, (int, float)) or not 0.0 < d_top <= limit:
+            raise ValueError(f"max_difficulty[{cls!r}]={d_top!r} is outside (0, {limit}]")
         top[cls] = float(d_top)
     base = (options or CourseOptions()).check()
     class_options = {c: base for c in classes}

@@ -108,6 +108,15 @@ class Profile:
         low, high = cls.table_ii["high"][name]
         return round(((low if slope < 0 else high) - value_0) / slope, 6)
 
+    # Training beyond Table II: the largest difficulty a curriculum may be given (``tunnel.max_difficulty``) when a
+    # class defines its sections past ``d_max`` (the gap, towards the paper's 0.50 m real testbed); None: d_max.
+    d_beyond: ClassVar[float | None] = None
+
+    @classmethod
+    def d_train_max(cls) -> float:
+        """Return the largest difficulty a training curriculum may reach: ``d_beyond``, else ``d_max``."""
+        return float(cls.d_beyond) if cls.d_beyond is not None else cls.d_max()
+
     @classmethod
     def table_i_values(cls, difficulty: float) -> dict:
         """Return every Table I parameter at ``difficulty``: value_0 + slope * d."""

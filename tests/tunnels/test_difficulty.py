@@ -106,7 +106,7 @@ def test_triangle_profile_l_and_edge():
     [({"tunnel_class": "square"}, r"'square'.*triangle, circle, half_circle, gap"),
      ({"tunnel_class": "circle", "band": "extreme"}, r"'extreme'.*low, medium, high"),
      ({"tunnel_class": "circle", "difficulty": -0.5}, r"-0\.5.*\[0\.0, 2\.4\]"),
-     ({"tunnel_class": "gap", "difficulty": float("nan")}, r"nan.*\[0\.0, 1\.5\]"),
+     ({"tunnel_class": "gap", "difficulty": float("nan")}, r"nan.*\[0\.0, 2\.0\]"),  # the gap trains to d 2.0
      ({"tunnel_class": "triangle", "difficulty": 5.0}, r"5\.0.*\[0\.0, 1\.8\]"),
      ({"tunnel_class": "circle", "difficulty": 1.0, "band": "low"}, r"not both"),
      ({"tunnel_class": "circle", "num_blocks": 0}, r"num_blocks=0.*\[1, 64\]")],
@@ -128,3 +128,21 @@ def test_bad_geometry_names_value_and_range():
         GapProfile(gap_width=0.2, shelf_angle_deg=80.0)
     assert math.isfinite(GapProfile(gap_width=0.2, shelf_angle_deg=15.0).params()["shelf_angle_deg"])
     assert np.all(np.isfinite(CircleProfile(radius=0.2).polygon()))
+
+
+def test_the_gap_trains_past_table_ii_only_up_to_the_real_testbed():
+    """Training courses of the gap may reach 0.50 m (the paper's real testbed) at d = 2.0 when a curriculum asks;
+    the shelves stay at the high band's 15 deg there, Table II's edge stays the default top and the blocks'
+    label, and no other class goes past its d_max."""
+    assert DIFFICULTY_MAX["gap"] == pytest.approx((0.40 - 0.10) / 0.2)
+    blocks = [b for seed in range(4) for b in make_course("gap", difficulty=2.0, num_blocks=6, seed=seed).params]
+    widths = [b["gap_width"] for b in blocks]
+    assert max(widths) <= 0.50 + 1e-9 and sum(w > 0.40 + 1e-9 for w in widths) >= 4
+    for b in blocks:
+        expected = min(10.0 * (b["gap_width"] - 0.10) / 0.2, 15.0)  # Table I's (10 deg per d), capped
+        assert b["shelf_angle_deg"] == pytest.approx(expected, abs=1e-9)
+        assert b["difficulty"] <= DIFFICULTY_MAX["gap"] + 1e-9  # labelled "high", Table II's hardest band
+    with pytest.raises(ValueError, match="difficulty"):
+        make_course("gap", difficulty=2.01)
+    with pytest.raises(ValueError, match="difficulty"):
+        make_course("circle", difficulty=DIFFICULTY_MAX["circle"] + 0.01)

@@ -105,3 +105,11 @@ def test_max_difficulty_caps_the_top_row_of_a_class_only():
     assert min(radii) >= 0.24 - 0.05 * 1.4 - 1e-9  # no block harder than the cap
     with pytest.raises(ValueError, match=r"max_difficulty\['circle'\]=3.0"):
         make_grid(("circle",), num_rows=2, num_cols=1, max_difficulty={"circle": 3.0})
+
+
+def test_max_difficulty_raises_the_gap_past_table_ii_up_to_0_5_m():
+    grid = make_grid(("gap",), num_rows=3, num_cols=1, num_blocks=3, seed=0, max_difficulty={"gap": 2.0})
+    np.testing.assert_allclose(grid.difficulty[:, 0], [0.0, 1.0, 2.0])
+    assert max(b["gap_width"] for b in grid.courses[2][0].params) <= 0.50 + 1e-9
+    with pytest.raises(ValueError, match=r"max_difficulty\['gap'\]=2.1 is outside \(0, 2.0\]"):
+        make_grid(("gap",), num_rows=2, num_cols=1, max_difficulty={"gap": 2.1})

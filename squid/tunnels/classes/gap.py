@@ -4,6 +4,9 @@ Table I: g_d = g_0 + 0.2 d and phi_d = phi_0 + 10 deg d, with g_0 = 0.10 m and p
 Table II's low band (d = 0) and d_max = 1.5 where g reaches the high band's hard edge 0.40 m.
 Deviation: the shelf angle rises 10 deg per unit d instead of Table I's 5, because with 5 deg the angle would
 only reach 7.5 deg when the width reaches Table II's 0.40 m (the high band asks 10-15 deg).
+Beyond Table II, for training only (``tunnel.max_difficulty`` up to ``d_beyond`` = 2.0): the width keeps Table
+I's slope up to 0.50 m, the paper's real testbed, and the shelf angle stays at the high band's 15 deg (the real
+gap's shelves are level; steeper ones are not what the testbed asks). Evaluation bands keep Table II's ranges.
 """
 
 from __future__ import annotations
@@ -40,7 +43,16 @@ class GapProfile(Profile):
         "high": {"gap_width": (0.35, 0.40), "shelf_angle_deg": (10.0, 15.0)},
     }
     body_floor = 0.0  # the robot walks on the shelves; a body down in the trench is a fall, not a way through
+    d_beyond = 2.0  # training past Table II up to a 0.50 m gap (the module docstring)
     constant_params = ("shelf_width", "trench_depth", "ceiling")
+
+    @classmethod
+    def table_i_values(cls, difficulty: float) -> dict:
+        """Table I's values at ``difficulty``; past ``d_max`` the shelf angle stays at the high band's hard edge."""
+        values = super().table_i_values(difficulty)
+        if difficulty > cls.d_max():
+            values["shelf_angle_deg"] = min(values["shelf_angle_deg"], cls.table_ii["high"]["shelf_angle_deg"][1])
+        return values
 
     def __post_init__(self):
         check_range("gap_width", self.gap_width, 0.0, 2.0, open_low=True)
