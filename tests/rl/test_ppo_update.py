@@ -64,7 +64,7 @@ def _state(alg: PPO) -> dict:
     return out
 
 
-def _compare(alg_ref: PPO, alg_new: PPO, updates: int, rtol=1e-5, atol=1e-6) -> list[float]:
+def _compare(alg_ref: PPO, alg_new: PPO, updates: int, rtol=1e-5, atol=1e-6, lr_rel=1e-6) -> list[float]:
     """Run ``updates`` rollouts + updates on both (rsl-rl's / ``PPOUpdate``); return the learning rates seen."""
     fast, rates = PPOUpdate(alg_new), []
     for u in range(updates):
@@ -77,7 +77,7 @@ def _compare(alg_ref: PPO, alg_new: PPO, updates: int, rtol=1e-5, atol=1e-6) -> 
         assert new.keys() == ref.keys()
         for k in ref:
             assert new[k] == pytest.approx(ref[k], rel=1e-4, abs=1e-6), (u, k)
-        assert alg_new.learning_rate == pytest.approx(alg_ref.learning_rate, rel=1e-6), u
+        assert alg_new.learning_rate == pytest.approx(alg_ref.learning_rate, rel=lr_rel), u
         a, b = _state(alg_ref), _state(alg_new)
         assert a.keys() == b.keys()
         for k in a:
@@ -194,5 +194,5 @@ def test_the_runner_uses_it_unless_turned_off(env):
 def test_the_cuda_graph_update_is_rsl_rls_update(capsys):
     ref = _ppo("cuda:0")
     new = copy.deepcopy(ref)
-    _compare(ref, new, updates=3, rtol=1e-4, atol=1e-5)
+    _compare(ref, new, updates=3, rtol=1e-4, atol=1e-5, lr_rel=1e-5)  # a float32 rate against rsl-rl's float64
     assert "one replay matches the eager step" in capsys.readouterr().out
