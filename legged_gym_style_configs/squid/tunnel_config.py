@@ -64,8 +64,10 @@ class TunnelRobotCfg(Go2FlatCfg):
         # the curriculum's top row per class (Table I's d), below DIFFICULTY_MAX where the static articulated
         # passability study (docs/TUNNELS.md) finds no posture that fits: circle r >= 0.17 m (smallest passable
         # 0.169 m), triangle l >= 0.315 m (edge 0.546 m; 0.539 m passes at every rotation). Evaluation bands keep
-        # Table II's full ranges.
-        max_difficulty = {"circle": 1.4, "triangle": 1.65}
+        # Table II's full ranges. The gap goes past Table II instead, to d 2.0 (g 0.50 m, the paper's real testbed;
+        # docs/DESIGN.md, deviation 19; since 2026-12-24: its expert passed the real gap 8/10 on both seeds after a
+        # CPU leg with it, 3/10 and 1/10 before)
+        max_difficulty = {"circle": 1.4, "triangle": 1.65, "gap": 2.0}
         centerline_points = 160  # resampled points per course for progress and heading
         max_lateral_error = 1.0  # [m] beyond this from the centerline an env has left its tunnel
         scenario = ""  # a real-world scenario of squid.tunnels.SCENARIOS ("real_circle", "real_triangle",
