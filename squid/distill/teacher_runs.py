@@ -132,8 +132,8 @@ def resolve_teachers(patterns: list[str], tunnel_classes=TUNNEL_CLASSES, verbose
         if spec.tunnel_class not in tunnel_classes:
             notes.append(f"skipped {spec.checkpoint}: class '{spec.tunnel_class}' {skipped_why}")
             continue
-        if expert_ablation(spec.task) != ablation:
-            have = expert_ablation(spec.task)
+        have = expert_ablation(spec.task)
+        if have != ablation:
             what = f"a '{have}' ablation expert" if have else f"not a '{ablation}' ablation expert"
             notes.append(f"skipped {spec.run_dir}: {what} (task {spec.task}); "
                          f"train.runner.teacher_ablation='{have}' distils from those")

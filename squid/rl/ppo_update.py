@@ -70,8 +70,9 @@ class PPOUpdate:
         indices = torch.randperm(alg.num_mini_batches * mini, requires_grad=False, device=self.device)
         flat = self._flat_rollout(storage)
         if self._batch is None:
-            self._batch = {k: (v[:mini].clone() if not isinstance(v, tuple) else tuple(p[:mini].clone() for p in v))
-                           for k, v in flat.items()}
+            self._allocate_batch(flat, mini)
+        if self._graph is not None:
+            self._readopt()  # nothing the step reads is rebound between mini-batches: once per update does
         self._sums.zero_()
         for _ in range(alg.num_learning_epochs):
             for i in range(alg.num_mini_batches):
@@ -97,6 +98,11 @@ class PPOUpdate:
                 "old_actions_log_prob": storage.actions_log_prob.flatten(0, 1),
                 "advantages": storage.advantages.flatten(0, 1),
                 "old_distribution_params": tuple(p.flatten(0, 1) for p in storage.distribution_params)}
+
+    def _allocate_batch(self, flat: dict, mini: int) -> None:
+        """Allocate the static mini-batch buffers (shaped as ``mini`` rows of the flat rollout)."""
+        self._batch = {k: (v[:mini].clone() if not isinstance(v, tuple) else tuple(p[:mini].clone() for p in v))
+                       for k, v in flat.items()}
 
     def _fill(self, flat: dict, idx: torch.Tensor) -> None:
         """Gather one mini-batch into the static buffers (in place: the graph reads their addresses)."""
@@ -184,7 +190,8 @@ class PPOUpdate:
 
     # ------------------------------------------------------------------------------------------ CUDA graph
     def _tensors_read(self) -> dict:
-        """The tensors a captured step reads by address: parameters, buffers, Adam's state, the learning rate."""
+        """The tensors a replay reads by address that code outside the graph may rebind: the models' buffers and
+        Adam's state, as {key: (owner dict, name, tensor)} (parameters and the learning rate are updated in place)."""
         out = {}
         for m in (self.alg.actor, self.alg.critic):
             for mod in m.modules():
@@ -222,7 +229,6 @@ class PPOUpdate:
                 return self._step(zero_grad=True)
             if not self._check():
                 return self._step(zero_grad=True)
-        self._readopt()
         self._graph.replay()
 
     def _snapshot(self) -> dict:
@@ -230,7 +236,6 @@ class PPOUpdate:
         params = [p for m in (self.alg.actor, self.alg.critic) for p in m.parameters()]
         return {"params": [(p, p.detach().clone()) for p in params],
                 "read": {k: (o, n, t, t.clone()) for k, (o, n, t) in self._tensors_read().items()},
-                "state_keys": {id(p): set(s) for p, s in self.alg.optimizer.state.items()},
                 "lr": self._lr.clone(), "sums": self._sums.clone()}
 
     def _restore(self, snap: dict) -> None:

@@ -125,9 +125,7 @@ def test_a_warm_up_is_undone_and_a_fresh_adam_stays_fresh():
     _rollout(alg, 1)
     assert not alg.optimizer.state  # fresh Adam
     mini = NUM_ENVS * STEPS // alg.num_mini_batches
-    flat = fast._flat_rollout(alg.storage)
-    fast._batch = {k: (v[:mini].clone() if not isinstance(v, tuple) else tuple(p[:mini].clone() for p in v))
-                   for k, v in flat.items()}
+    fast._allocate_batch(fast._flat_rollout(alg.storage), mini)
     before = {k: v.clone() for k, v in _state(alg).items()}
     snap = fast._snapshot()
     for _ in range(3):
