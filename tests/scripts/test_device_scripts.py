@@ -102,6 +102,18 @@ def test_eval_all_switches(device_tree):
     assert all(c.startswith("timeout 99 ") and _flag(c, "--seed") == "1" for c in calls)
 
 
+def test_eval_all_evaluates_hp_on_every_class_for_its_seeds_only(device_tree):
+    calls = _run(device_tree, "eval_all.sh", SEEDS="0 1", HP_SEEDS="0", NAME="t", SCENARIOS="0")
+    runs = device_tree / "squid_logs"
+    hp = [c for c in calls if "_hp_" in _flag(c, "--name")]
+    assert sorted(_flag(c, "--name") for c in hp) == sorted(f"t_seed0_hp_{c}" for c in CLASSES)
+    for c in hp:
+        assert f"--policies hp=hp:{runs}/go2_posture/2026-12-20_10-00-00 --classes" in c
+        assert _flag(c, "--classes") == _flag(c, "--name").rsplit("_hp_", 1)[1] and _flag(c, "--seed") == "0"
+    assert len(calls) == 8 + 2 + 4  # learned, the triangle expert (the default) on both seeds, HP on seed 0
+    assert not any("hp=" in c for c in _run(device_tree, "eval_all.sh", SEEDS="0", NAME="t", SCENARIOS="0"))
+
+
 def test_distill_eval_keeps_its_log_names_and_timeout(device_tree):
     calls = _run(device_tree, "distill_eval.sh", "0", NAME="t")  # budget 0: evaluations only, no distillation
     runs = device_tree / "squid_logs"

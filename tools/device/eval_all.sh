@@ -5,7 +5,9 @@
 # the student's real-world scenarios (seed 0). All run at once: evaluation is launch-bound, so concurrent
 # processes share the GPU well (2026-12-17: 67-79 s per class, four at once).
 # Brings back one tarball of result folders and logs; merge them here with `python -m squid.eval.merge`.
-# Usage: bash tools/device/eval_all.sh   (SEEDS, EXPERT_CLASSES, TRIALS, EVAL_TIMEOUT, SCENARIOS=0, VRL=0, ABLATIONS=0 to skip)
+# HP_SEEDS (default none): HP (go2_posture behind the planner) on every class for these seeds, one process per seed x
+# class, for a lease that trained go2_posture (its other seeds run on the CPU afterwards).
+# Usage: bash tools/device/eval_all.sh   (SEEDS, EXPERT_CLASSES, HP_SEEDS, TRIALS, EVAL_TIMEOUT, SCENARIOS=0, VRL=0, ABLATIONS=0 to skip)
 set -u
 source tools/device/common.sh
 name=${NAME:-gpu_$(date +%Y-%m-%d)}
@@ -24,6 +26,12 @@ for s in ${SEEDS:-0 1}; do
   done
   for c in ${EXPERT_CLASSES:-triangle}; do
     evaluate ${name}_seed${s}_expert_$c --policies $c=$(latest_run squid_$c) --classes $c --trials ${TRIALS:-50} --seed $s
+  done
+done
+for s in ${HP_SEEDS:-}; do
+  [ -n "$(latest_run go2_posture)" ] || break
+  for c in circle triangle half_circle gap; do
+    evaluate ${name}_seed${s}_hp_$c --policies hp=hp:$(latest_run go2_posture) --classes $c --trials ${TRIALS:-50} --seed $s
   done
 done
 [ "${SCENARIOS:-1}" = 1 ] && evaluate ${name}_scenarios --policies $learned --scenarios all --trials 10
