@@ -206,5 +206,8 @@ class LeggedRobotCfgPPO(BaseConfig):
         exact_resume = False
         # True: PPO's update keeps its learning rate and loss sums on the device (one host read per update instead
         # of four per mini-batch) and, on CUDA, replays each mini-batch step as one captured graph
-        # (squid.rl.ppo_update; the same update as rsl-rl's to float rounding). False: rsl-rl's PPO.update
-        update_graph = True
+        # (squid.rl.ppo_update; the same update as rsl-rl's to float rounding). False: rsl-rl's PPO.update.
+        # Off until a card has run the graph: its first capture failed on the H200 (2026-12-24, fixed since, not
+        # yet re-run there) and the read-free eager update gave nothing there (0.147 s against rsl-rl's 0.145 s at
+        # 4096 envs, docs/PERFORMANCE.md)
+        update_graph = False

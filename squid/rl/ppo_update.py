@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import torch
 from rsl_rl.algorithms import PPO
+from rsl_rl.models import MLPModel
 from tensordict import TensorDict
 
 LOSS_KEYS = ("value", "surrogate", "entropy")
@@ -28,6 +29,8 @@ def unsupported(alg) -> str | None:
     checks = (
         (type(alg) is not PPO, f"the algorithm is {type(alg).__name__}, not rsl-rl's PPO"),
         (alg.actor.is_recurrent or alg.critic.is_recurrent, "a recurrent actor or critic"),
+        (type(alg.actor).forward is not MLPModel.forward or alg.actor.distribution is None,
+         f"an actor ({type(alg.actor).__name__}) whose forward is not rsl-rl's stochastic MLPModel's"),
         (alg.rnd is not None, "RND"), (alg.symmetry is not None, "symmetry augmentation"),
         (alg.is_multi_gpu, "multi-GPU training (the KL and gradients are all-reduced per mini-batch)"),
         (alg.use_mixed_precision, "mixed precision"),
@@ -128,7 +131,12 @@ class PPOUpdate:
         if alg.normalize_advantage_per_mini_batch:
             with torch.no_grad():
                 advantages = (advantages - advantages.mean()) / (advantages.std() + 1e-8)
-        alg.actor(b["observations"], masks=None, hidden_state=None, stochastic_output=True)
+        # rsl-rl's update runs the actor's forward with stochastic_output=True, which also draws an action that the
+        # update never uses; the draw (torch.normal with a tensor std) checks std >= 0 on the host, which no CUDA
+        # graph can hold (2026-12-24, H200: "operation not permitted when stream is capturing"). So the step sets
+        # the distribution as that forward does and draws nothing (the losses are the same)
+        actor = alg.actor
+        actor.distribution.update(actor.mlp(actor.get_latent(b["observations"])))
         actions_log_prob = alg.actor.get_output_log_prob(b["actions"])
         values = alg.critic(b["observations"], masks=None, hidden_state=None)
         distribution_params = alg.actor.output_distribution_params
@@ -223,10 +231,14 @@ class PPOUpdate:
         if self._graph is None:
             try:
                 self._capture()
-            except RuntimeError as err:  # an op that cannot be captured: the eager step is the same update
-                print(f"[train] PPO update graph: the capture failed ({err}); updating eagerly from now on")
-                self.use_graph, self._graph = False, None
-                return self._step(zero_grad=True)
+            except RuntimeError as err:
+                # no fallback: after a failed capture torch's CUDA generator stays in its capture state, and the
+                # next random draw of the process fails ("Offset increment outside graph capture encountered
+                # unexpectedly", 2026-12-24, H200), so stop here, before this iteration's update
+                raise RuntimeError(
+                    f"PPO update graph: the capture of the mini-batch step failed ({str(err).splitlines()[0]}); "
+                    "the process's CUDA random state cannot be trusted after it: train with "
+                    "train.runner.update_graph=False (rsl-rl's update)") from err
             if not self._check():
                 return self._step(zero_grad=True)
         self._graph.replay()

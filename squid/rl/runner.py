@@ -36,11 +36,11 @@ class SquidOnPolicyRunner(RunnerBase, OnPolicyRunner):
         self._obs = None
         SquidLogger.adopt(self.logger)
         self._nan_watch = NanWatch()
-        self.fast_update = self._make_fast_update(self.cfg.get("update_graph", True))
+        self.fast_update = self._make_fast_update(self.cfg.get("update_graph", False))
 
     def _make_fast_update(self, wanted: bool) -> PPOUpdate | None:
-        """Return the read-free PPO update (``squid.rl.ppo_update``; a CUDA graph on CUDA) unless turned off
-        (``train.runner.update_graph=False``) or the algorithm uses what it does not cover (then rsl-rl's)."""
+        """Return the read-free PPO update (``squid.rl.ppo_update``; a CUDA graph on CUDA) when asked for
+        (``train.runner.update_graph=True``) and the algorithm uses nothing it does not cover (else rsl-rl's)."""
         if not wanted:
             return None
         why = unsupported(self.alg)

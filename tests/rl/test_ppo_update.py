@@ -115,6 +115,27 @@ def test_what_it_does_not_cover_is_named():
         PPOUpdate(alg)
 
 
+def test_the_step_draws_no_random_numbers():
+    """A CUDA graph cannot hold rsl-rl's action draw (its std check reads the host): the update's only random
+    draw is its mini-batch permutation, so the generator ends where one ``randperm`` leaves it."""
+    alg = _ppo()
+    _rollout(alg, 1)
+    n = NUM_ENVS * STEPS // alg.num_mini_batches * alg.num_mini_batches
+    torch.manual_seed(3)
+    torch.randperm(n)
+    expected = torch.get_rng_state()
+    torch.manual_seed(3)
+    PPOUpdate(alg).update()
+    assert torch.equal(torch.get_rng_state(), expected)
+
+
+def test_an_actor_it_does_not_mirror_is_named():
+    """The step sets the actor's distribution as MLPModel's forward does; another forward would be skipped."""
+    alg = _ppo()
+    alg.actor.__class__ = type("OtherActor", (type(alg.actor),), {"forward": lambda self, *a, **k: None})
+    assert "OtherActor" in unsupported(alg)
+
+
 def test_a_warm_up_is_undone_and_a_fresh_adam_stays_fresh():
     """What the capture does on CUDA: step on a snapshot, restore it; Adam state born in the warm-up is zeroed,
     and the next update equals rsl-rl's from the untouched state."""
@@ -177,15 +198,15 @@ def test_checkpoints_stay_plain_adam_state():
     fresh.update()  # rsl-rl's own update runs on the loaded state
 
 
-def test_the_runner_uses_it_unless_turned_off(env):
+def test_the_runner_uses_it_only_when_asked(env):
     from legged_gym_style_configs.go2.go2_config import Go2FlatCfgPPO
     from squid.rl.config import ppo_runner_dict
     from squid.rl.runner import SquidOnPolicyRunner
 
     cfg = ppo_runner_dict(Go2FlatCfgPPO())
-    assert cfg["update_graph"] is True
-    assert isinstance(SquidOnPolicyRunner(env, cfg, device="cpu").fast_update, PPOUpdate)
-    assert SquidOnPolicyRunner(env, {**cfg, "update_graph": False}, device="cpu").fast_update is None
+    assert cfg["update_graph"] is False  # off until a card has run the graph (legged_robot_config.py)
+    assert SquidOnPolicyRunner(env, cfg, device="cpu").fast_update is None
+    assert isinstance(SquidOnPolicyRunner(env, {**cfg, "update_graph": True}, device="cpu").fast_update, PPOUpdate)
 
 
 @pytest.mark.skipif(not torch.cuda.is_available(), reason="needs CUDA")

@@ -16,9 +16,9 @@ for n in ${CIRCLE_ENVS:-4096 16384 1024 8192}; do  # the two rows most wanted fi
   timeout ${ROW_TIMEOUT:-150} python3 benchmarks/env_throughput.py --task squid_circle --num_envs $n --device cuda:0 \
     --steps 30 --ppo_iterations 3 2>&1 | keep
 done
-for n in ${EAGER_UPDATE_ENVS:-4096}; do  # the same row with rsl-rl's PPO update: the update graph's end-to-end gain
+for n in ${GRAPH_UPDATE_ENVS:-4096}; do  # the same row with squid.rl.ppo_update's graph: its end-to-end gain
   timeout ${ROW_TIMEOUT:-150} python3 benchmarks/env_throughput.py --task squid_circle --num_envs $n --device cuda:0 \
-    --steps 30 --ppo_iterations 3 train.runner.update_graph=False 2>&1 | keep
+    --steps 30 --ppo_iterations 3 train.runner.update_graph=True 2>&1 | keep
 done
 timeout ${ROW_TIMEOUT:-150} python3 benchmarks/env_throughput.py --task go2_flat --num_envs 4096 --device cuda:0 \
   --steps 30 --ppo_iterations 3 2>&1 | keep

@@ -33,7 +33,7 @@ for tn in $tasks; do
   task_flags="FLAGS_$task"; flags="$flags ${!task_flags:-}"
   # STEP_GRAPH=False: the torch side of the step eager (tools/device/short_lease.sh, when the CUDA test fails)
   flags="$flags ${STEP_GRAPH:+env.sim.step_graph=$STEP_GRAPH}"
-  # UPDATE_GRAPH=False: rsl-rl's own PPO update (short_lease.sh, when squid.rl.ppo_update's CUDA test fails)
+  # UPDATE_GRAPH=True: squid.rl.ppo_update's graph update (short_lease.sh, when its CUDA test passes)
   flags="$flags ${UPDATE_GRAPH:+train.runner.update_graph=$UPDATE_GRAPH}"
   # the hard limit (default: budget + 200 s, at most 570 s) keeps the call inside the 600 s a call may run when a
   # cold build runs long; a checkpoint every 50 iterations means a killed run still brings something back
