@@ -8,10 +8,12 @@ milliseconds of matrix work. ``PPOUpdate`` makes the same update with the learni
 on the device (one host read per update), and on CUDA it copies each mini-batch into static buffers and replays
 one CUDA graph of forward, backward, gradient clipping and Adam (``capturable=True``, a tensor learning rate).
 
-Same calls in the same order as rsl-rl (the same ``randperm`` of the mini-batch indices, the actor's sample in
-the forward), so on the CPU it gives rsl-rl's update to float rounding (``tests/rl/test_ppo_update.py``). On CUDA
-the first capture is checked against an eager step from the same state; a mismatch falls back to the eager
-(still read-free) path and says so.
+Same calls in the same order as rsl-rl (the same ``randperm`` of the mini-batch indices; the actor's distribution
+set as its forward sets it, without the unused action draw), so on the CPU it gives rsl-rl's update to float
+rounding (``tests/rl/test_ppo_update.py``). On CUDA the first capture is checked against an eager step from the
+same state; a mismatch falls back to the eager (still read-free) path and says so, a failed capture stops the run.
+Off by default (``train.runner.update_graph``): on the H200 of 2026-12-24 the read-free eager update was no faster
+than rsl-rl's with one process on the card, and the graph has not run on a card since its capture was fixed.
 """
 
 from __future__ import annotations

@@ -129,6 +129,25 @@ def test_the_step_draws_no_random_numbers():
     assert torch.equal(torch.get_rng_state(), expected)
 
 
+def test_a_failed_capture_stops_with_the_switch_named(monkeypatch):
+    """No eager fallback after a failed capture (torch's CUDA generator stays in its capture state): the update
+    stops before it changes anything, naming train.runner.update_graph."""
+    alg = _ppo()
+    _rollout(alg, 1)
+    fast = PPOUpdate(alg)
+    fast.use_graph = True  # the CPU never captures: pretend, and make the capture fail as on the H200
+
+    def fail():
+        raise RuntimeError("CUDA error: operation not permitted when stream is capturing\nmore")
+    monkeypatch.setattr(fast, "_capture", fail)
+    before = {k: v.clone() for k, v in _state(alg).items()}
+    with pytest.raises(RuntimeError, match=r"capture of the mini-batch step failed \(CUDA error: operation not "
+                       r"permitted when stream is capturing\).*train.runner.update_graph=False"):
+        fast.update()
+    for k, v in _state(alg).items():
+        torch.testing.assert_close(v, before[k], msg=k)
+
+
 def test_an_actor_it_does_not_mirror_is_named():
     """The step sets the actor's distribution as MLPModel's forward does; another forward would be skipped."""
     alg = _ppo()
