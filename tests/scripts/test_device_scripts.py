@@ -184,6 +184,10 @@ def test_train_resumes_each_task_with_its_own_flags(device_tree):
     tops = 'env.tunnel.max_difficulty={"circle":1.4,"triangle":1.65,"gap":2.0}'  # one word: no quoting lost
     assert tops in tri.split() and tops in vrl.split()
     assert "env.tunnel.block_floor=0.85" in tri and "block_floor" not in vrl
+    # the PPO update: rsl-rl's unless short_lease.sh's CUDA test passed, also for runs saved with the graph on
+    assert all("train.runner.update_graph=False" in c.split() for c in (tri, vrl))
+    calls = _run(device_tree, "train.sh", "300", TASKS="squid_gap:4096", RESUME="1", UPDATE_GRAPH="True")
+    assert "train.runner.update_graph=True" in next(c for c in calls if "train.py" in c).split()
 
 
 def test_train_starts_then_resumes_the_ablation_experts_in_one_process(device_tree):

@@ -33,8 +33,9 @@ for tn in $tasks; do
   task_flags="FLAGS_$task"; flags="$flags ${!task_flags:-}"
   # STEP_GRAPH=False: the torch side of the step eager (tools/device/short_lease.sh, when the CUDA test fails)
   flags="$flags ${STEP_GRAPH:+env.sim.step_graph=$STEP_GRAPH}"
-  # UPDATE_GRAPH=True: squid.rl.ppo_update's graph update (short_lease.sh, when its CUDA test passes)
-  flags="$flags ${UPDATE_GRAPH:+train.runner.update_graph=$UPDATE_GRAPH}"
+  # UPDATE_GRAPH=True: squid.rl.ppo_update's graph update (short_lease.sh, when its CUDA test passes); always given,
+  # since runs saved on 2026-12-24 before the graph went off by default resume with update_graph=True
+  flags="$flags train.runner.update_graph=${UPDATE_GRAPH:-False}"
   # the hard limit (default: budget + 200 s, at most 570 s) keeps the call inside the 600 s a call may run when a
   # cold build runs long; a checkpoint every 50 iterations means a killed run still brings something back
   timeout -s INT ${HARD_LIMIT:-$(( budget + 200 < 570 ? budget + 200 : 570 ))} python3 squid/scripts/train.py --task=$task --num_envs $n \
