@@ -211,3 +211,6 @@ class LeggedRobotCfgPPO(BaseConfig):
         # yet re-run there) and the read-free eager update gave nothing there (0.147 s against rsl-rl's 0.145 s at
         # 4096 envs, docs/PERFORMANCE.md)
         update_graph = False
+        # True: the rollout draws its actions without torch.normal's host read per env step, bit for bit rsl-rl's
+        # draw (squid.rl.action_draw); False: rsl-rl's own draw (for the A/B row of tools/device/scale_bench.sh)
+        read_free_draw = True

@@ -18,6 +18,7 @@ def ppo_runner_dict(train_cfg) -> dict:
         "logger": r.logger,
         "exact_resume": bool(getattr(r, "exact_resume", False)),  # configs saved before 2026-12-17 have none
         "update_graph": bool(getattr(r, "update_graph", False)),  # squid.rl.ppo_update; configs before 2026-12-24 have none
+        "read_free_draw": bool(getattr(r, "read_free_draw", True)),  # squid.rl.action_draw (bit for bit rsl-rl's)
         "algorithm": {"class_name": "PPO", **class_to_dict(train_cfg.algorithm)},
         "actor": {"class_name": "MLPModel", "hidden_dims": list(p.actor_hidden_dims), "activation": p.activation,
                   "obs_normalization": bool(p.obs_normalization), "distribution_cfg": distribution},

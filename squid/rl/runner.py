@@ -14,6 +14,7 @@ import time
 import torch
 from rsl_rl.runners import OnPolicyRunner
 
+from squid.rl.action_draw import ReadFreeGaussian
 from squid.rl.base import NonFiniteLoss, RunnerBase, all_finite, init_distributed, non_finite_keys
 from squid.rl.episode_log import NanWatch, SquidLogger
 from squid.rl.ppo_update import PPOUpdate, unsupported
@@ -35,6 +36,8 @@ class SquidOnPolicyRunner(RunnerBase, OnPolicyRunner):
         self.exact_resume = bool(self.cfg.get("exact_resume", False))
         self._obs = None
         SquidLogger.adopt(self.logger)
+        if self.cfg.get("read_free_draw", True):  # the rollout's action draw without a host read per step
+            ReadFreeGaussian.adopt(self.alg.actor)
         self._nan_watch = NanWatch()
         self.fast_update = self._make_fast_update(self.cfg.get("update_graph", False))
 

@@ -20,6 +20,10 @@ for n in ${GRAPH_UPDATE_ENVS:-4096}; do  # the same row with squid.rl.ppo_update
   timeout ${ROW_TIMEOUT:-150} python3 benchmarks/env_throughput.py --task squid_circle --num_envs $n --device cuda:0 \
     --steps 30 --ppo_iterations 3 train.runner.update_graph=True 2>&1 | keep
 done
+for n in ${RSL_DRAW_ENVS:-4096}; do  # the same row with rsl-rl's action draw (a host read per step): the draw's gain
+  timeout ${ROW_TIMEOUT:-150} python3 benchmarks/env_throughput.py --task squid_circle --num_envs $n --device cuda:0 \
+    --steps 30 --ppo_iterations 3 train.runner.read_free_draw=False 2>&1 | keep
+done
 timeout ${ROW_TIMEOUT:-150} python3 benchmarks/env_throughput.py --task go2_flat --num_envs 4096 --device cuda:0 \
   --steps 30 --ppo_iterations 3 2>&1 | keep
 for n in ${STUDENT_ENVS:-4096 1024}; do
