@@ -62,12 +62,14 @@ class TunnelRobotCfg(Go2FlatCfg):
         max_init_level = 1  # envs start on rows 0..max_init_level
         curriculum_wrap_min = 0  # envs that pass the top row restart on a random row >= this (legged_gym: 0)
         # the curriculum's top row per class (Table I's d), below DIFFICULTY_MAX where the static articulated
-        # passability study (docs/TUNNELS.md) finds no posture that fits: circle r >= 0.17 m (smallest passable
-        # 0.169 m), triangle l >= 0.315 m (edge 0.546 m; 0.539 m passes at every rotation). Evaluation bands keep
-        # Table II's full ranges. The gap goes past Table II instead, to d 2.0 (g 0.50 m, the paper's real testbed;
+        # passability study (docs/TUNNELS.md) finds no posture that fits: triangle l >= 0.315 m (edge 0.546 m;
+        # 0.539 m passes at every rotation). The circle stops at r 0.16 m, the medium band's hard edge, below the
+        # study's 0.169 m: V-RL passes the medium courses the study calls impassable, and an A/B of two CPU legs
+        # (2026-12-24, docs/DESIGN.md deviation 11) took the expert's medium band from 48 / 45 to 49 / 48 of 50
+        # and its high band from 0 / 0 to 5 / 0 (d 1.4, r 0.17 m, before). Evaluation bands keep Table II's ranges. The gap goes past Table II instead, to d 2.0 (g 0.50 m, the paper's real testbed;
         # docs/DESIGN.md, deviation 19; since 2026-12-24: its expert passed the real gap 8/10 on both seeds after a
         # CPU leg with it, 3/10 and 1/10 before)
-        max_difficulty = {"circle": 1.4, "triangle": 1.65, "gap": 2.0}
+        max_difficulty = {"circle": 1.6, "triangle": 1.65, "gap": 2.0}
         centerline_points = 160  # resampled points per course for progress and heading
         max_lateral_error = 1.0  # [m] beyond this from the centerline an env has left its tunnel
         scenario = ""  # a real-world scenario of squid.tunnels.SCENARIOS ("real_circle", "real_triangle",

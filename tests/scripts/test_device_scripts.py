@@ -181,7 +181,7 @@ def test_train_resumes_each_task_with_its_own_flags(device_tree):
     assert tri.startswith("timeout 500 ") and _flag(tri, "--max_time") == "300" and _flag(tri, "--num_envs") == "8192"
     assert "--resume --load_run 2026-12-20_10-00-00" in tri and "--resume --load_run 2026-12-20_10-00-00" in vrl
     assert "env.tunnel.num_cols=16" in tri and "env.tunnel.num_cols=32" in vrl
-    tops = 'env.tunnel.max_difficulty={"circle":1.4,"triangle":1.65,"gap":2.0}'  # one word: no quoting lost
+    tops = 'env.tunnel.max_difficulty={"circle":1.6,"triangle":1.65,"gap":2.0}'  # one word: no quoting lost
     assert tops in tri.split() and tops in vrl.split()
     assert "env.tunnel.block_floor=0.85" in tri and "block_floor" not in vrl
     # the PPO update: rsl-rl's unless short_lease.sh's CUDA test passed, also for runs saved with the graph on

@@ -15,8 +15,8 @@ export TASKS=${TASKS:-"squid_circle:4096 squid_triangle:4096 squid_half_circle:2
 # its configs, so the recipe of 2026-12-17 is given on top
 # (and the collision window sized from the courses, 240 boxes for squid_mixed instead of the saved 256)
 # and 8 course variants per class instead of the saved 2 (docs/DESIGN.md, deviation 13; MixedCfg.tunnel.num_cols)
-# and the curriculum tops of 2026-12-24 (the gap columns to 0.50 m, docs/DESIGN.md deviation 19)
-tops='env.tunnel.max_difficulty={"circle":1.4,"triangle":1.65,"gap":2.0}'
+# and the curriculum tops of 2026-12-24 (the gap columns to 0.50 m, the circle to r 0.16 m: docs/DESIGN.md deviations 19, 11)
+tops='env.tunnel.max_difficulty={"circle":1.6,"triangle":1.65,"gap":2.0}'
 export DISTILL_FLAGS=${DISTILL_FLAGS:-"train.beta.schedule=error train.algorithm.num_mini_batches=8 env.tunnel.window_size=0 env.tunnel.num_cols=32 $tops"}
 RESUME=${STUDENT_RESUME:-1} EXPERTS=0 STUDENT=0 DISTILL_LIMIT=$limit bash tools/device/distill_eval.sh "$budget" > /tmp/campaign_distill.txt 2>&1 &
 # ABLATION=single_teacher: Table IV's single-teacher ablation distils beside the student, the circle expert labelling

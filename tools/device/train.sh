@@ -26,8 +26,9 @@ for tn in $tasks; do
   # (Table IV's no-procedural-generation ablation keeps one column per class: 1, squid_experts_...: 4)
   cols=16; case $task in squid_experts_no_procedural_generation) cols=4;; *_no_procedural_generation) cols=1;;
     squid_experts*) cols=64;; squid_vrl) cols=32;; esac
-  # (and the curriculum tops of 2026-12-24: the gap to 0.50 m, docs/DESIGN.md deviation 19; runs saved before lack it)
-  tops='env.tunnel.max_difficulty={"circle":1.4,"triangle":1.65,"gap":2.0}'
+  # (and the curriculum tops of 2026-12-24: the gap to 0.50 m, the circle to r 0.16 m, docs/DESIGN.md deviations 19
+  # and 11; runs saved before lack them)
+  tops='env.tunnel.max_difficulty={"circle":1.6,"triangle":1.65,"gap":2.0}'
   case $task in squid_*) flags="$flags ${TUNNEL_FLAGS-env.tunnel.window_size=0 env.tunnel.num_cols=$cols $tops}";; esac
   # one task's own flags on top: FLAGS_<task>, e.g. FLAGS_squid_triangle="env.tunnel.block_floor=0.85"
   task_flags="FLAGS_$task"; flags="$flags ${!task_flags:-}"
