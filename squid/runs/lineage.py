@@ -76,7 +76,10 @@ def chain(run: str, root: str | None = None) -> tuple[list[Leg], str]:
         if not os.path.isfile(os.path.join(prev, "config.json")) or os.path.abspath(prev) in seen:
             return legs, legs[0].resumed_from
         seen.add(os.path.abspath(prev))
-        legs.insert(0, read_leg(prev))
+        leg = read_leg(prev)
+        # a leg resumed from an earlier checkpoint than its predecessor's newest: the chain branched there
+        leg.last = min(leg.last, _iteration(legs[0].resumed_from))
+        legs.insert(0, leg)
     return legs, ""
 
 

@@ -37,6 +37,13 @@ def test_a_chain_is_followed_across_machines_to_its_fresh_start(tmp_path, capsys
     assert "| b | cpu | 128 | 301-1000 | 2.15 M |" in out
 
 
+def test_a_branch_from_an_interval_checkpoint_counts_the_legs_up_to_it(tmp_path):
+    _run(tmp_path, "x", "a", "cpu", 4, 100)  # model_50 and model_100
+    b = _run(tmp_path, "x", "b", "cpu", 4, 90, "/elsewhere/x/a/model_50.pt")
+    legs, _ = chain(str(b))
+    assert [(l.first, l.last) for l in legs] == [(0, 50), (51, 90)]
+
+
 def test_a_chain_that_leaves_the_logs_says_where(tmp_path):
     c = _run(tmp_path, "squid_student", "c", "cuda:0", 4096, 773, "/tmp/squid_logs/squid_student/gone/model_629.pt")
     legs, missing = chain(str(c))
