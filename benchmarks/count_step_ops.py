@@ -2,6 +2,7 @@
 
     python benchmarks/count_step_ops.py --task go2_flat --num_envs 8
     python benchmarks/count_step_ops.py --task squid_circle --by_line   # top-level ops per file and source line
+    python benchmarks/count_step_ops.py --task squid_circle --ppo_loop  # the PPO rollout's ops around env.step
 
 The profiler count includes the ops that composite ops call inside themselves; ``--by_line`` counts the ops as
 the dispatcher sees them (what a fused rewrite would remove) and names the squid source line that issued each.
@@ -32,6 +33,8 @@ def main() -> None:
     p.add_argument("--num_envs", type=int, default=8)
     p.add_argument("--steps", type=int, default=10)
     p.add_argument("--by_line", action="store_true", help="count top-level ops per squid file and source line")
+    p.add_argument("--ppo_loop", action="store_true",
+                   help="count the top-level ops the PPO runner launches per rollout step around env.step")
     a = p.parse_args()
     from squid.envs import task_registry
     from squid.rl.training import make_env
@@ -47,6 +50,8 @@ def main() -> None:
             env.step(actions)
         if a.by_line:
             return print_by_line(env, actions, a.steps, a.task)
+        if a.ppo_loop:
+            return print_ppo_loop(env, tc, a.steps, a.task)
         with torch.profiler.profile() as prof:
             for _ in range(a.steps):
                 env.step(actions)
@@ -54,6 +59,55 @@ def main() -> None:
     print(f"{a.task}: {sum(e.count for e in events) / a.steps:.0f} compute aten ops per step (nested calls included)")
     for e in sorted(events, key=lambda e: -e.count)[:15]:
         print(f"  {e.key:<28} {e.count / a.steps:6.1f}")
+
+
+class OpCount:
+    """Count the compute ops dispatched inside ``with``, by op name (views and metadata ops excluded)."""
+
+    def __init__(self):
+        from torch.utils._python_dispatch import TorchDispatchMode
+
+        views, ops = {k.removeprefix("aten::") for k in VIEW_OPS}, collections.Counter()
+
+        class Count(TorchDispatchMode):
+            def __torch_dispatch__(self, func, types, args=(), kwargs=None):
+                name = func.__name__.split(".")[0]
+                if name not in views:
+                    ops[name] += 1
+                return func(*args, **(kwargs or {}))
+
+        self.mode, self.ops = Count, ops
+
+    def __call__(self):
+        return self.mode()
+
+
+def print_ppo_loop(env, train_cfg, steps: int, task: str) -> None:
+    """Count what ``SquidOnPolicyRunner.learning_iteration`` launches per rollout step besides ``env.step``: the
+    actor's and critic's forwards and the draw (``alg.act``), the NaN watch, rsl-rl's storage
+    (``alg.process_env_step``) and the episode log, each on its own line."""
+    from squid.rl.config import ppo_runner_dict
+    from squid.rl.runner import SquidOnPolicyRunner
+
+    runner = SquidOnPolicyRunner(env, ppo_runner_dict(train_cfg), log_dir=None, device="cpu")
+    runner.logger.writer = object()  # a run with a log dir keeps episode figures; nothing is written here
+    counts = {k: OpCount() for k in ("alg.act", "NaN watch", "alg.process_env_step", "episode log")}
+    obs = env.get_observations()
+    for _ in range(steps):
+        with counts["alg.act"]():
+            actions = runner.alg.act(obs)
+        obs, rewards, dones, extras = env.step(actions)
+        with counts["NaN watch"]():
+            runner._nan_watch.add(obs, rewards, dones)
+        with counts["alg.process_env_step"]():
+            runner.alg.process_env_step(obs, rewards, dones, extras)
+        with counts["episode log"]():
+            runner.logger.process_env_step(rewards, dones, extras)
+    total = sum(sum(c.ops.values()) for c in counts.values()) / steps
+    print(f"{task}: {total:.0f} top-level compute ops per rollout step around env.step (PPO runner, CPU)")
+    for name, c in counts.items():
+        busiest = ", ".join(f"{op} {n / steps:.0f}" for op, n in c.ops.most_common(4))
+        print(f"  {name:<22} {sum(c.ops.values()) / steps:6.1f}   ({busiest})")
 
 
 def print_by_line(env, actions, steps: int, task: str) -> None:
