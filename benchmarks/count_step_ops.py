@@ -62,9 +62,10 @@ def main() -> None:
 
 
 class OpCount:
-    """Count the compute ops dispatched inside ``with``, by op name (views and metadata ops excluded)."""
+    """Count the compute ops dispatched inside ``with counter():`` (views and metadata ops excluded), keyed by
+    ``key(op name)``: the op's name by default; ``--by_line`` charges each op to the squid line that issued it."""
 
-    def __init__(self):
+    def __init__(self, key=lambda name: name):
         from torch.utils._python_dispatch import TorchDispatchMode
 
         views, ops = {k.removeprefix("aten::") for k in VIEW_OPS}, collections.Counter()
@@ -73,7 +74,7 @@ class OpCount:
             def __torch_dispatch__(self, func, types, args=(), kwargs=None):
                 name = func.__name__.split(".")[0]
                 if name not in views:
-                    ops[name] += 1
+                    ops[key(name)] += 1
                 return func(*args, **(kwargs or {}))
 
         self.mode, self.ops = Count, ops
@@ -112,20 +113,14 @@ def print_ppo_loop(env, train_cfg, steps: int, task: str) -> None:
 
 def print_by_line(env, actions, steps: int, task: str) -> None:
     """Step under a dispatch mode that charges every compute op to the innermost squid frame that issued it."""
-    from torch.utils._python_dispatch import TorchDispatchMode
 
-    views = {k.removeprefix("aten::") for k in VIEW_OPS}
-    lines: collections.Counter = collections.Counter()
+    def issuing_line(_name: str) -> str:
+        frames = [f for f in traceback.extract_stack() if "/squid/" in f.filename]
+        return f"{frames[-1].filename.split('/squid/')[-1]}:{frames[-1].lineno}" if frames else "?"
 
-    class Charge(TorchDispatchMode):
-        def __torch_dispatch__(self, func, types, args=(), kwargs=None):
-            if func.__name__.split(".")[0] not in views:
-                frames = [f for f in traceback.extract_stack() if "/squid/" in f.filename]
-                where = f"{frames[-1].filename.split('/squid/')[-1]}:{frames[-1].lineno}" if frames else "?"
-                lines[where] += 1
-            return func(*args, **(kwargs or {}))
-
-    with Charge():
+    counter = OpCount(issuing_line)
+    lines = counter.ops
+    with counter():
         for _ in range(steps):
             env.step(actions)
     files: collections.Counter = collections.Counter()

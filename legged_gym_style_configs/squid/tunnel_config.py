@@ -66,9 +66,10 @@ class TunnelRobotCfg(Go2FlatCfg):
         # 0.539 m passes at every rotation). The circle stops at r 0.16 m, the medium band's hard edge, below the
         # study's 0.169 m: V-RL passes the medium courses the study calls impassable, and an A/B of two CPU legs
         # (2026-12-24, docs/DESIGN.md deviation 11) took the expert's medium band from 48 / 45 to 49 / 48 of 50
-        # and its high band from 0 / 0 to 5 / 0 (d 1.4, r 0.17 m, before). Evaluation bands keep Table II's ranges. The gap goes past Table II instead, to d 2.0 (g 0.50 m, the paper's real testbed;
-        # docs/DESIGN.md, deviation 19; since 2026-12-24: its expert passed the real gap 8/10 on both seeds after a
-        # CPU leg with it, 3/10 and 1/10 before)
+        # and its high band from 0 / 0 to 5 / 0 (d 1.4, r 0.17 m, before). The gap goes past Table II instead, to
+        # d 2.0 (g 0.50 m, the paper's real testbed; docs/DESIGN.md, deviation 19; since 2026-12-24: its expert
+        # passed the real gap 8/10 on both seeds after a CPU leg with it, 3/10 and 1/10 before). Evaluation bands
+        # keep Table II's ranges.
         max_difficulty = {"circle": 1.6, "triangle": 1.65, "gap": 2.0}
         centerline_points = 160  # resampled points per course for progress and heading
         max_lateral_error = 1.0  # [m] beyond this from the centerline an env has left its tunnel

@@ -89,10 +89,15 @@ def find_run(experiment: str, load_run=-1) -> str:
     return os.path.join(root, str(load_run))
 
 
+def checkpoint_iteration(path: str) -> int | None:
+    """Return the iteration of a ``model_<it>.pt`` path (None for any other file name)."""
+    m = re.fullmatch(r"model_(\d+)\.pt", os.path.basename(path))
+    return int(m.group(1)) if m else None
+
+
 def checkpoints(run_dir: str) -> dict[int, str]:
     """Return {iteration: path} of the run's ``model_<it>.pt`` files."""
-    return {int(m.group(1)): f for f in glob.glob(os.path.join(run_dir, "model_*.pt"))
-            if (m := re.fullmatch(r"model_(\d+)\.pt", os.path.basename(f)))}
+    return {it: f for f in glob.glob(os.path.join(run_dir, "model_*.pt")) if (it := checkpoint_iteration(f)) is not None}
 
 
 def find_checkpoint(run_dir: str, checkpoint=-1) -> str:

@@ -11,12 +11,11 @@ and prints one row per leg: its device, envs, iterations and env-steps, and the 
 from __future__ import annotations
 
 import argparse
-import json
 import os
-import re
 from dataclasses import dataclass
 
-from squid.runs.folders import checkpoints
+from squid.runs.config import load_run_config
+from squid.runs.folders import checkpoint_iteration, checkpoints
 
 
 @dataclass
@@ -37,19 +36,15 @@ class Leg:
 
 
 def _iteration(checkpoint: str) -> int:
-    m = re.search(r"model_(\d+)\.pt$", checkpoint)
-    if not m:
+    it = checkpoint_iteration(checkpoint)
+    if it is None:
         raise ValueError(f"resumed_from {checkpoint!r} does not name a model_<it>.pt checkpoint")
-    return int(m.group(1))
+    return it
 
 
 def read_leg(run: str) -> Leg:
     """Read one leg from its run folder (``config.json`` and its newest checkpoint)."""
-    path = os.path.join(run, "config.json")
-    if not os.path.isfile(path):
-        raise FileNotFoundError(f"{run!r} holds no config.json: not a run folder")
-    with open(path) as f:
-        cfg = json.load(f)
+    cfg = load_run_config(run)
     runner, env = cfg["train_cfg"]["runner"], cfg["env_cfg"]
     resumed = runner.get("resumed_from", "") or ""
     found = checkpoints(run)

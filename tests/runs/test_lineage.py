@@ -60,7 +60,7 @@ def test_a_loop_of_resumes_ends(tmp_path):
 
 
 def test_bad_folders_are_named(tmp_path):
-    with pytest.raises(FileNotFoundError, match="holds no config.json"):
+    with pytest.raises(FileNotFoundError, match="config.json is missing: not a run folder"):
         read_leg(str(tmp_path))
     d = _run(tmp_path, "x", "a", "cpu", 4, 10, "/elsewhere/x/b/checkpoint.bin")
     with pytest.raises(ValueError, match="does not name a model_<it>.pt"):
