@@ -162,6 +162,25 @@ def test_campaign_distils_the_single_teacher_ablation_in_its_own_experiment(devi
     assert len([c for c in distills if "single_teacher" not in c]) == 1
 
 
+def test_campaign_brings_back_one_runs_tarball_and_every_checkpoint(device_tree):
+    """The student, the single-teacher ablation and one squid_experts_<ablation> process (4 checkpoints) fit the 8
+    files a call returns: one tarball of the whole logs folder, packed after every process ended."""
+    _add_run(device_tree, "squid_student_single_teacher")
+    _run(device_tree, "campaign.sh", "60", TASKS="squid_experts_no_procedural_generation:16384 squid_vrl:2048",
+         ABLATION="single_teacher")
+    back = sorted(os.listdir(device_tree / "out"))
+    assert [f for f in back if f.endswith(".tgz")] == ["campaign_runs.tgz"]
+    assert "squid_student__2026-12-20_10-00-00__model_10.pt" in back
+    assert "squid_student_single_teacher__2026-12-21_10-00-00__model_10.pt" in back
+    assert "squid_vrl__2026-12-20_10-00-00__model_10.pt" in back and len(back) == 4
+    import tarfile
+
+    with tarfile.open(device_tree / "out" / "campaign_runs.tgz") as tar:
+        names = tar.getnames()
+    assert "./squid_student_single_teacher/2026-12-21_10-00-00/config.json" in names
+    assert not any(n.endswith(".pt") for n in names)
+
+
 def test_eval_all_evaluates_the_ablation_beside_the_student(device_tree):
     abl = _add_run(device_tree, "squid_student_single_teacher")
     calls = _run(device_tree, "eval_all.sh", SEEDS="0", NAME="t", SCENARIOS="0")

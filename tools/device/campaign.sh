@@ -1,9 +1,12 @@
 #!/usr/bin/env bash
 # One campaign leg in one device call: the four experts (train.sh, TASKS) and the student's distillation
 # (distill_eval.sh, EXPERTS=0 STUDENT=0) side by side on one GPU for BUDGET s, each resumed from its newest run.
-# Brings back 4 expert checkpoints, the student's, two run tarballs and the Warp kernel cache (8 files, the most
-# a call returns). Usage: bash tools/device/campaign.sh BUDGET   (HARD_LIMIT: kill-after, default BUDGET + 200 s)
+# Brings back the trainings' checkpoints, the student's (and the single-teacher ablation's), one tarball of every
+# run's configs, events and logs, packed after all processes end, and the Warp kernel cache (8 files at most: a
+# call returns no more). Usage: bash tools/device/campaign.sh BUDGET   (HARD_LIMIT: kill-after, default BUDGET + 200 s)
 set -u
+source tools/device/common.sh
+export RUNS_TARBALL=0  # the processes below bring back their checkpoints; the one tarball is packed at the end
 budget=${1:-360}
 limit=${HARD_LIMIT:-$(( budget + 200 < 570 ? budget + 200 : 570 ))}
 # EXPERTS_ONE=1: the four experts in one process (train.py --task=squid_experts, 4096 envs per class)
@@ -21,9 +24,9 @@ export DISTILL_FLAGS=${DISTILL_FLAGS:-"train.beta.schedule=error train.algorithm
 RESUME=${STUDENT_RESUME:-1} EXPERTS=0 STUDENT=0 DISTILL_LIMIT=$limit bash tools/device/distill_eval.sh "$budget" > /tmp/campaign_distill.txt 2>&1 &
 # ABLATION=single_teacher: Table IV's single-teacher ablation distils beside the student, the circle expert labelling
 # every class (the paper's), in its own experiment so that the student's latest_run never picks it; each leg resumes
-# its newest run (the first starts fresh). Brings back its checkpoint and tarball: TASKS may then hold 3 tasks.
+# its newest run (the first starts fresh). Brings back its checkpoint: TASKS may then bring back 5 checkpoints
+# (one squid_experts_<ablation> process brings back 4).
 if [ "${ABLATION:-}" = single_teacher ]; then
-  export SAVE_CACHE=0  # its two files take the kernel cache's slot of the 8 a call brings back
   abl=squid_student_single_teacher
   STUDENT_EXP=$abl RESUME=1 EXPERTS=0 STUDENT=0 DISTILL_LIMIT=$limit \
     DISTILL_FLAGS="$DISTILL_FLAGS train.runner.experiment_name=$abl train.runner.single_teacher=circle" \
@@ -34,6 +37,13 @@ fi
 sleep 3
 RESUME=1 HARD_LIMIT=$limit bash tools/device/train.sh "$budget" > /tmp/campaign_train.txt 2>&1
 wait
+runs_tarball campaign
+# a call returns 64 MiB at most: the kernel cache (~14 MB, carried in anyway) goes first when the rest needs it
+total=$(du -cb "$OUT"/* 2>/dev/null | tail -1 | cut -f1)
+if [ -f "$OUT/warp_cache.tgz" ] && [ "${total:-0}" -gt 62000000 ]; then
+  echo "campaign: $total bytes to bring back; the kernel cache stays behind"; rm "$OUT/warp_cache.tgz"
+fi
 cat /tmp/campaign_distill.txt
 [ "${ABLATION:-}" = single_teacher ] && cat /tmp/campaign_ablation.txt
 cat /tmp/campaign_train.txt
+ls -la "$OUT"

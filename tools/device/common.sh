@@ -24,7 +24,14 @@ bring_back() {
     ck=$(ls "$run"/model_*.pt 2>/dev/null | sort -V | tail -1)
     [ -n "$ck" ] && cp "$ck" "$OUT/${exp}__$(basename "$run")__$(basename "$ck")"
   done
-  tar -C "$SQUID_LOGS_DIR" -czf "$OUT/${tag}_runs.tgz" --exclude='model_*.pt' --exclude='git' . 2>/dev/null
+  # RUNS_TARBALL=0: campaign.sh packs one tarball after all its processes end (each of these holds the whole
+  # logs folder, so two per call only took a file slot of the 8 a call returns)
+  [ "${RUNS_TARBALL:-1}" = 1 ] && runs_tarball "$tag"
+  return 0
+}
+# One tarball of every run's configs, events and train logs (checkpoints come back as files of their own).
+runs_tarball() {
+  tar -C "$SQUID_LOGS_DIR" -czf "$OUT/${1}_runs.tgz" --exclude='model_*.pt' --exclude='git' . 2>/dev/null
 }
 # A machine taken back loses /tmp: runs carried in under logs/ (tools/device/unpack.sh put them there) seed it
 # again, so RESUME=1 and the teachers of distill_eval.sh find them on a fresh machine too.

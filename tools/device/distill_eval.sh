@@ -44,6 +44,9 @@ if [ "${STUDENT:-1}" = 1 ] && [ -n "$(latest_run squid_student)" ]; then
 fi
 cp "$SQUID_LOGS_DIR"/eval_*.log /tmp/results/ 2>/dev/null
 # a distillation-only call (EXPERTS=0 STUDENT=0) brings back no results tarball: a call returns at most 8 files
-[ -n "$(ls -A /tmp/results 2>/dev/null)" ] && tar -C /tmp -czf "$OUT/results.tgz" results
+# (nor one left in /tmp/results by an earlier call on the warm machine)
+if [ "${EXPERTS:-1}" = 1 ] || [ "${STUDENT:-1}" = 1 ]; then
+  [ -n "$(ls -A /tmp/results 2>/dev/null)" ] && tar -C /tmp -czf "$OUT/results.tgz" results
+fi
 [ "$budget" -gt 0 ] && bring_back "distill_$exp" "$exp"
 ls -la "$OUT"
