@@ -102,6 +102,14 @@ def test_eval_all_switches(device_tree):
     assert all(c.startswith("timeout 99 ") and _flag(c, "--seed") == "1" for c in calls)
 
 
+def test_eval_all_without_experts_and_with_scenarios_on_both_seeds(device_tree):
+    calls = _run(device_tree, "eval_all.sh", SEEDS="0 1", EXPERT_CLASSES="", SCENARIO_SEEDS="0 1", NAME="t")
+    names = sorted(_flag(c, "--name") for c in calls)
+    assert names == sorted([f"t_seed{s}_learned_{c}" for s in (0, 1) for c in CLASSES] + ["t_scenarios", "t_scenarios_seed1"])
+    scen = {_flag(c, "--name"): _flag(c, "--seed") for c in calls if "--scenarios" in c}
+    assert scen == {"t_scenarios": "0", "t_scenarios_seed1": "1"}
+
+
 def test_eval_all_evaluates_hp_on_every_class_for_its_seeds_only(device_tree):
     calls = _run(device_tree, "eval_all.sh", SEEDS="0 1", HP_SEEDS="0", NAME="t", SCENARIOS="0")
     runs = device_tree / "squid_logs"

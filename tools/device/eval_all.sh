@@ -7,7 +7,7 @@
 # Brings back one tarball of result folders and logs; merge them here with `python -m squid.eval.merge`.
 # HP_SEEDS (default none): HP (go2_posture behind the planner) on every class for these seeds, one process per seed x
 # class, for a lease that trained go2_posture (its other seeds run on the CPU afterwards).
-# Usage: bash tools/device/eval_all.sh   (SEEDS, EXPERT_CLASSES, HP_SEEDS, TRIALS, EVAL_TIMEOUT, SCENARIOS=0, VRL=0, ABLATIONS=0 to skip)
+# Usage: bash tools/device/eval_all.sh   (SEEDS, EXPERT_CLASSES, HP_SEEDS, SCENARIO_SEEDS, TRIALS, EVAL_TIMEOUT, SCENARIOS=0, VRL=0, ABLATIONS=0 to skip)
 set -u
 source tools/device/common.sh
 name=${NAME:-gpu_$(date +%Y-%m-%d)}
@@ -24,7 +24,7 @@ for s in ${SEEDS:-0 1}; do
   for c in circle triangle half_circle gap; do
     evaluate ${name}_seed${s}_learned_$c --policies $learned $abl --classes $c --trials ${TRIALS:-50} --seed $s
   done
-  for c in ${EXPERT_CLASSES:-triangle}; do
+  for c in ${EXPERT_CLASSES-triangle}; do  # EXPERT_CLASSES="": no expert moved this lease
     evaluate ${name}_seed${s}_expert_$c --policies $c=$(latest_run squid_$c) --classes $c --trials ${TRIALS:-50} --seed $s
   done
 done
@@ -34,7 +34,13 @@ for s in ${HP_SEEDS:-}; do
     evaluate ${name}_seed${s}_hp_$c --policies hp=hp:$(latest_run go2_posture) --classes $c --trials ${TRIALS:-50} --seed $s
   done
 done
-[ "${SCENARIOS:-1}" = 1 ] && evaluate ${name}_scenarios --policies $learned --scenarios all --trials 10
+# SCENARIO_SEEDS (default 0): the real-world scenarios' seeds (seed 0's folder keeps its old name)
+if [ "${SCENARIOS:-1}" = 1 ]; then
+  for s in ${SCENARIO_SEEDS:-0}; do
+    sfx=""; [ "$s" = 0 ] || sfx=_seed$s
+    evaluate ${name}_scenarios$sfx --policies $learned --scenarios all --trials 10 --seed $s
+  done
+fi
 wait
 for f in "$SQUID_LOGS_DIR"/eval_${name}_*.log; do echo "== $(basename $f)"; tail -n 2 "$f"; done
 cp "$SQUID_LOGS_DIR"/eval_${name}_*.log /tmp/results/ 2>/dev/null
