@@ -79,12 +79,13 @@ class DAggerRunner(RunnerBase):
             raise ValueError(f"'{o.depth_group}' must be (N, C, H, W), got {tuple(depth.shape)}")
         return sum(obs[g].shape[-1] for g in o.student_groups), tuple(depth.shape[1:])
 
-    def learn(self, num_learning_iterations: int, max_time: float | None = None) -> None:
+    def learn(self, num_learning_iterations: int, max_time: float | None = None, started: float | None = None) -> None:
         """Run ``num_learning_iterations`` DAgger iterations: collect, aggregate, update, log, save.
 
-        ``max_time`` [s]: stop after the first iteration that ends past it, saving that iteration's checkpoint.
+        ``max_time`` [s]: stop after the first iteration that ends past it (counted from ``started``, the command's
+        start, or from now), saving that iteration's checkpoint.
         """
-        super().learn(num_learning_iterations, max_time)
+        super().learn(num_learning_iterations, max_time, started=started)
 
     def start_learning(self) -> None:
         """Read the observations and put the student in training mode."""

@@ -93,6 +93,7 @@ def distill(args) -> str:
                 "envs start fresh"
             print(f"[distill] resumed from {resume_path} at iteration {runner.current_learning_iteration} ({how})")
         print(f"[distill] rank {rank}: task {args.task}, {env.num_envs} envs on {env.device}, logging to {run_dir}")
-        runner.learn(int(r.max_iterations), max_time=getattr(args, "max_time", None))
+        runner.learn(int(r.max_iterations), max_time=getattr(args, "max_time", None),
+                     started=getattr(args, "started", None))
     finish_distributed()
     return os.path.abspath(run_dir) if run_dir else ""

@@ -71,9 +71,12 @@ class Deadline:
     ``passed()`` is all-reduced under torch.distributed, so that every rank stops after the same iteration.
     """
 
-    def __init__(self, seconds: float | None, device) -> None:
+    def __init__(self, seconds: float | None, device, since: float | None = None) -> None:
+        """``since``: the wall time (``time.time()``) the budget counts from, e.g. the command's start, so that the
+        env build comes out of it (default: now)."""
         self.seconds = float(seconds) if seconds else None
-        self.at = time.time() + self.seconds if self.seconds else None
+        start = time.time() if since is None else float(since)
+        self.at = start + self.seconds if self.seconds else None
         self.device = device
 
     def passed(self) -> bool:
@@ -98,10 +101,12 @@ class RunnerBase:
     exact_resume = False  # the last checkpoint of a learn call carries the env's exact state (from the config)
     resumed_exactly = False  # set by resume_from: the env and generators continue where the checkpoint left
 
-    def learn(self, num_learning_iterations: int, max_time: float | None = None, **start) -> None:
+    def learn(self, num_learning_iterations: int, max_time: float | None = None, started: float | None = None,
+              **start) -> None:
         """Run ``num_learning_iterations`` iterations from ``current_learning_iteration``; ``start`` goes to
-        ``start_learning``. ``max_time`` [s]: stop after the first iteration that ends past it, with its checkpoint."""
-        deadline = Deadline(max_time, self.device)
+        ``start_learning``. ``max_time`` [s]: stop after the first iteration that ends past it, with its checkpoint,
+        counted from ``started`` (the command's start: ``args.started``) or from now."""
+        deadline = Deadline(max_time, self.device, since=started)
         self.start_learning(**start)
         if not getattr(self, "_writer_ready", False):  # one events file per runner, also over several learn calls
             self.logger.init_logging_writer()

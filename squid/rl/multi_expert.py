@@ -108,13 +108,14 @@ class MultiExpertRunner:
         return {"time_outs": extras["time_outs"][idx], "episode": episode}
 
     def learn(self, num_learning_iterations: int, max_time: float | None = None,
-              init_at_random_ep_len: bool = True) -> None:
+              init_at_random_ep_len: bool = True, started: float | None = None) -> None:
         """Run the shared rollout and each class's PPO update ``num_learning_iterations`` times.
 
-        ``max_time`` [s]: stop after the first iteration that ends past it, saving every learner's checkpoint.
+        ``max_time`` [s]: stop after the first iteration that ends past it (counted from ``started``, the command's
+        start, or from now), saving every learner's checkpoint.
         """
         env, learners = self.env, self.learners
-        deadline = Deadline(max_time, env.device)
+        deadline = Deadline(max_time, env.device, since=started)
         if init_at_random_ep_len:
             env.episode_length_buf = torch.randint_like(env.episode_length_buf, high=int(env.max_episode_length))
         for r in learners.values():
@@ -218,7 +219,8 @@ def train_experts(args) -> list[str]:
             print("[train] resumed " + ", ".join(f"{c} from {p}" for c, p in resume_paths.items()))
         print(f"[train] {len(classes)} experts in one process: {env.num_envs} envs on {env.device}; runs: "
               + ", ".join(log_dirs.values()))
-        runner.learn(int(train_cfg.runner.max_iterations), max_time=getattr(args, "max_time", None))
+        runner.learn(int(train_cfg.runner.max_iterations), max_time=getattr(args, "max_time", None),
+                     started=getattr(args, "started", None))
     except BaseException:
         for d in log_dirs.values():  # a start that failed leaves no config-only run folders behind
             discard_run_without_checkpoint(d)

@@ -61,9 +61,9 @@ class SquidOnPolicyRunner(RunnerBase, OnPolicyRunner):
 
     # ------------------------------------------------------------------------------------------ loop
     def learn(self, num_learning_iterations: int, init_at_random_ep_len: bool = False,
-              max_time: float | None = None) -> None:
-        """Train ``num_learning_iterations`` PPO iterations (``max_time``: see ``RunnerBase.learn``)."""
-        super().learn(num_learning_iterations, max_time, init_at_random_ep_len=init_at_random_ep_len)
+              max_time: float | None = None, started: float | None = None) -> None:
+        """Train ``num_learning_iterations`` PPO iterations (``max_time``, ``started``: see ``RunnerBase.learn``)."""
+        super().learn(num_learning_iterations, max_time, started=started, init_at_random_ep_len=init_at_random_ep_len)
 
     def start_learning(self, init_at_random_ep_len: bool = False) -> None:
         """Randomise episode lengths (exploration) if asked, read the observations, sync the ranks' weights."""

@@ -65,6 +65,6 @@ def train(args) -> str:
         # a time budget (--max_time) ends learn early with that iteration's checkpoint: resume with --resume.
         # Episode lengths are spread at random at the start (exploration), not when the envs continue exactly
         runner.learn(int(r.max_iterations), init_at_random_ep_len=not runner.resumed_exactly,
-                     max_time=getattr(args, "max_time", None))
+                     max_time=getattr(args, "max_time", None), started=getattr(args, "started", None))
     finish_distributed()
     return os.path.abspath(run_dir) if run_dir else ""

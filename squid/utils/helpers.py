@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import time
 
 from squid.utils.config import apply_overrides
 
@@ -18,7 +19,8 @@ def get_args(description: str, extra: list[tuple] | None = None, argv: list[str]
     p.add_argument("--seed", type=int, default=None)
     p.add_argument("--max_iterations", type=int, default=None)
     p.add_argument("--max_time", type=float, default=None,
-                   help="[s] stop after the iteration that passes this wall time, saving a resumable checkpoint")
+                   help="[s] stop after the iteration that passes this wall time, counted from the command's start "
+                        "(the env build included), saving a resumable checkpoint")
     p.add_argument("--resume", action="store_true", help="resume from --load_run/--checkpoint")
     p.add_argument("--load_run", default=None, help="run folder name under the experiment (default: latest)")
     p.add_argument("--checkpoint", type=int, default=None, help="iteration of model_<it>.pt (default: latest)")
@@ -34,7 +36,12 @@ def get_args(description: str, extra: list[tuple] | None = None, argv: list[str]
     # intermixed: overrides may stand before and after flags (plain parse_args took only the first run of them
     # and refused the rest as "unrecognized arguments", e.g. tools/device/distill_eval.sh's DISTILL_FLAGS after
     # --resume --load_run)
-    return p.parse_intermixed_args(argv)
+    args = p.parse_intermixed_args(argv)
+    # --max_time counts from here, not from the first iteration: on a lease the env build (minutes on a cold
+    # machine) came on top of the budget and a call's hard limit killed the run before its last checkpoint
+    # (2026-12-24: 173 s of build, both distillations interrupted 15-24 iterations past their last save)
+    args.started = time.time()
+    return args
 
 
 def distributed_rank() -> tuple[int, int, int]:

@@ -1,6 +1,7 @@
 """The DAgger runner: iterations, tensorboard scalars per class, atomic checkpoints, round trip and resume."""
 
 import os
+import time
 
 import pytest
 import torch
@@ -75,6 +76,9 @@ def test_max_time_stops_after_the_first_late_iteration_with_its_checkpoint(logs,
     assert sorted(f for f in os.listdir(run) if f.startswith("model_")) == ["model_0.pt"]
     runner.learn(2, max_time=1e-6)  # resumable: the next call goes on from iteration 1
     assert "model_1.pt" in os.listdir(run)
+    # the budget counts from the command's start (args.started), so the env build comes out of it
+    runner.learn(50, max_time=60.0, started=time.time() - 61.0)
+    assert runner.current_learning_iteration == 3
 
 
 @pytest.mark.parametrize("carry_buffer", [False, True])

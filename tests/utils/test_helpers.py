@@ -88,3 +88,18 @@ def test_bad_counts_and_values_fail_before_anything_is_built(argv, message):
     env_cfg, train_cfg = task_registry.get_cfgs(args.task)
     with pytest.raises(ValueError, match=message):
         apply_args(env_cfg, train_cfg, args)
+
+
+def test_max_time_counts_from_the_command_start():
+    """args.started is stamped at parsing; a Deadline from it is spent once max_time has passed since then,
+    however recently learning began (a lease's env build comes out of the budget)."""
+    import time
+
+    from squid.rl.base import Deadline
+
+    before = time.time()
+    args = get_args("t", argv=["--max_time", "30"])
+    assert before <= args.started <= time.time()
+    assert Deadline(30, "cpu", since=args.started - 31).passed()
+    assert not Deadline(30, "cpu", since=args.started).passed()
+    assert not Deadline(30, "cpu").passed() and not Deadline(None, "cpu", since=0.0).passed()
