@@ -49,7 +49,10 @@ if [ -f .device/warp_cache.tgz ] && [ -n "$WARP_CACHE" ] && [ ! -f /tmp/.warp_ca
 fi
 save_kernel_cache() {
   [ -n "$WARP_CACHE" ] && [ -d "$WARP_CACHE" ] || return 0
-  tar -C "$WARP_CACHE" -czf "$OUT/warp_cache.tgz" --exclude='*.o' --exclude='*.cpp' . 2>/dev/null
+  # binaries and .meta only: Warp loads a cached module from those two (a missing .cu only goes unrecorded), and
+  # the CUDA sources were 32 of the 84 MB, which put the cache past the 16 MB a returned file may have once the
+  # CUDA-only modules (narrow phase, tile Cholesky: ~100 s to compile per process) joined it (2026-12-24)
+  tar -C "$WARP_CACHE" -czf "$OUT/warp_cache.tgz" --exclude='*.o' --exclude='*.cpp' --exclude='*.cu' . 2>/dev/null
   if [ "$(stat -c %s "$OUT/warp_cache.tgz")" -gt 16000000 ]; then echo "common: kernel cache over 16 MB, not brought back"; rm "$OUT/warp_cache.tgz"; fi
 }
 # One env_throughput row per "task override" pair, same card and call, appended to a table file:

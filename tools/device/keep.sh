@@ -22,6 +22,9 @@ for f in "$src"/*__*__model_*.pt; do
   paths+=("$model")
   [ -f "logs/$exp/$run/config.json" ] && paths+=("logs/$exp/$run/config.json")
 done
+# a returned kernel cache holds what the carried one had plus the modules the device compiled: carry it next time
+if [ -f "$src/warp_cache.tgz" ]; then mkdir -p .device && cp "$src/warp_cache.tgz" .device/warp_cache.tgz \
+  && echo "keep: .device/warp_cache.tgz updated ($(stat -c %s .device/warp_cache.tgz) bytes)"; fi
 [ ${#paths[@]} -gt 0 ] || { echo "keep: no checkpoint in $src: nothing to commit"; exit 0; }
 git add -f -- "${paths[@]}"
 git commit -q --no-verify --only -m "$msg" -- "${paths[@]}"

@@ -85,7 +85,8 @@ def main() -> None:
             path = os.path.join(cache, d)
             if not os.path.isdir(path):
                 continue
-            files = [f for f in os.listdir(path) if suffix in f or f.endswith((".cu", ".meta"))]
+            # the binary and its .meta are what Warp loads; the .cu sources (~40 % of the bytes) stay here
+            files = [f for f in os.listdir(path) if suffix in f or f.endswith(".meta")]
             if any(suffix in f for f in files):
                 for f in files:
                     tar.add(os.path.join(path, f), arcname=f"./{d}/{f}")
