@@ -10,6 +10,7 @@ import os
 import shutil
 import stat
 import subprocess
+import tarfile
 
 import pytest
 
@@ -180,9 +181,7 @@ def test_campaign_brings_back_one_runs_tarball_and_every_checkpoint(device_tree)
     assert [f for f in back if f.endswith(".tgz")] == ["campaign_runs.tgz"]
     assert "squid_student__2026-12-20_10-00-00__model_10.pt" in back
     assert "squid_student_single_teacher__2026-12-21_10-00-00__model_10.pt" in back
-    assert "squid_vrl__2026-12-20_10-00-00__model_10.pt" in back and len(back) == 4
-    import tarfile
-
+    assert "squid_vrl__2026-12-20_10-00-00__model_10.pt" in back and len(back) == 4  # no ablation expert run yet
     with tarfile.open(device_tree / "out" / "campaign_runs.tgz") as tar:
         names = tar.getnames()
     assert "./squid_student_single_teacher/2026-12-21_10-00-00/config.json" in names
@@ -230,7 +229,10 @@ def test_train_starts_then_resumes_the_ablation_experts_in_one_process(device_tr
         (d / "model_5.pt").write_text("")
     (call,) = [c for c in _run(device_tree, "train.sh", "300", TASKS=f"{task}:8192", RESUME="1") if "train.py" in c]
     assert "--resume" in call and "--load_run" not in call
-    back = sorted(f for f in os.listdir(device_tree / "out") if f.endswith(".pt"))
+    # the four come back in one tar (one of the 8 files a call returns)
+    assert not [f for f in os.listdir(device_tree / "out") if f.endswith(".pt")]
+    with tarfile.open(device_tree / "out" / f"{task}__models.tar") as tar:
+        back = sorted(os.path.basename(n) for n in tar.getnames() if n.endswith(".pt"))
     assert back == sorted(f"squid_{c}_no_procedural_generation__2026-12-24_10-00-00__model_5.pt" for c in CLASSES)
     (call,) = [c for c in _run(device_tree, "train.sh", "300", TASKS="squid_gap_two_layer_map:2048") if "train.py" in c]
     assert "env.tunnel.num_cols=16" in call
@@ -240,10 +242,9 @@ def _git(repo, *args: str) -> str:
     return subprocess.run(["git", "-C", str(repo), *args], check=True, capture_output=True, text=True).stdout
 
 
-def test_keep_commits_the_brought_back_checkpoints_while_the_index_is_slimmed(tmp_path):
+@pytest.mark.parametrize("in_tar", [False, True])  # a checkpoint file, or one inside bring_back_tar's tar
+def test_keep_commits_the_brought_back_checkpoints_while_the_index_is_slimmed(tmp_path, in_tar):
     """keep.sh commits a call's checkpoint (released) and config, and nothing of slim_tree's staged removals."""
-    import tarfile
-
     import torch
 
     repo = tmp_path / "repo"
@@ -261,8 +262,14 @@ def test_keep_commits_the_brought_back_checkpoints_while_the_index_is_slimmed(tm
     _stub(str(hooks / "pre-commit"), "#!/bin/sh\nexit 1\n")  # slim_tree's guard refuses every plain commit
     files_at, run = tmp_path / "files", "2026-12-22_10-00-00"
     files_at.mkdir()
+    name = f"squid_student__{run}__model_5.pt"
     torch.save({"model_state_dict": {"w": torch.ones(3)}, "optimizer_state_dict": {"m": torch.ones(1000)}, "iter": 5},
-               files_at / f"squid_student__{run}__model_5.pt")
+               tmp_path / name)
+    if in_tar:
+        with tarfile.open(files_at / "squid_experts__models.tar", "w") as tar:
+            tar.add(tmp_path / name, arcname=f"./{name}")
+    else:
+        shutil.copy(tmp_path / name, files_at / name)
     cfg = tmp_path / "squid_student" / run / "config.json"
     cfg.parent.mkdir(parents=True)
     cfg.write_text("{}")

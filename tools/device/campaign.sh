@@ -24,8 +24,8 @@ export DISTILL_FLAGS=${DISTILL_FLAGS:-"train.beta.schedule=error train.algorithm
 RESUME=${STUDENT_RESUME:-1} EXPERTS=0 STUDENT=0 DISTILL_LIMIT=$limit bash tools/device/distill_eval.sh "$budget" > /tmp/campaign_distill.txt 2>&1 &
 # ABLATION=single_teacher: Table IV's single-teacher ablation distils beside the student, the circle expert labelling
 # every class (the paper's), in its own experiment so that the student's latest_run never picks it; each leg resumes
-# its newest run (the first starts fresh). Brings back its checkpoint: TASKS may then bring back 5 checkpoints
-# (one squid_experts_<ablation> process brings back 4).
+# its newest run (the first starts fresh). Brings back its checkpoint: TASKS may then bring back 4 files (a
+# squid_experts* process's four checkpoints come in one tar, common.sh bring_back_tar).
 if [ "${ABLATION:-}" = single_teacher ]; then
   abl=squid_student_single_teacher
   STUDENT_EXP=$abl RESUME=1 EXPERTS=0 STUDENT=0 DISTILL_LIMIT=$limit \

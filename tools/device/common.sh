@@ -29,6 +29,21 @@ bring_back() {
   [ "${RUNS_TARBALL:-1}" = 1 ] && runs_tarball "$tag"
   return 0
 }
+# bring_back_tar TAG EXP...: the newest checkpoint of each experiment in one tar, $OUT/TAG__models.tar, each
+# released first (squid.utils.release: no optimizer state, 6.1 -> 2.1 MB, what keep.sh commits anyway; the warm
+# machine resumes from its own full copies): a squid_experts process's four checkpoints take one of the 8 files.
+bring_back_tar() {
+  local tag=$1; shift
+  local dir=/tmp/back_$tag
+  rm -rf "$dir" && mkdir -p "$dir"
+  for exp in "$@"; do
+    run=$(latest_run "$exp"); [ -n "$run" ] || continue
+    ck=$(ls "$run"/model_*.pt 2>/dev/null | sort -V | tail -1); [ -n "$ck" ] || continue
+    f="$dir/${exp}__$(basename "$run")__$(basename "$ck")"
+    cp "$ck" "$f" && { python3 -m squid.utils.release "$f" > /dev/null 2>&1 || cp "$ck" "$f"; }
+  done
+  [ -z "$(ls -A "$dir")" ] || tar -C "$dir" -cf "$OUT/${tag}__models.tar" .
+}
 # One tarball of every run's configs, events and train logs (checkpoints come back as files of their own).
 runs_tarball() {
   tar -C "$SQUID_LOGS_DIR" -czf "$OUT/${1}_runs.tgz" --exclude='model_*.pt' --exclude='git' . 2>/dev/null

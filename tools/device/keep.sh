@@ -12,6 +12,13 @@ set -euo pipefail
 src=$1
 msg=${2:-"lease: keep the checkpoints a device call brought back"}
 cd "$(git rev-parse --show-toplevel)"
+# a squid_experts process's checkpoints come in one tar (common.sh bring_back_tar): take them out first
+if ls "$src"/*__models.tar > /dev/null 2>&1; then
+  work=$(mktemp -d)
+  cp "$src"/* "$work"/
+  for t in "$work"/*__models.tar; do tar -C "$work" -xf "$t" && rm "$t"; done
+  src=$work
+fi
 bash tools/device/unpack.sh "$src"
 paths=()
 for f in "$src"/*__*__model_*.pt; do

@@ -44,7 +44,9 @@ for tn in $tasks; do
 done
 wait
 for f in "$SQUID_LOGS_DIR"/train_*.log; do echo "== $f"; grep -E "Learning iteration|time budget|Error|error" "$f" | tail -2; done
-bring_back train $(for tn in $tasks; do t=${tn%%:*}; case $t in squid_experts*) s=${t#squid_experts}
-  t="squid_triangle$s squid_circle$s squid_half_circle$s squid_gap$s";; esac; echo $t; done)
+# squid_experts* brings its four class checkpoints back in one tar (bring_back_tar), the other tasks one file each
+bring_back train $(for tn in $tasks; do t=${tn%%:*}; case $t in squid_experts*) ;; *) echo $t;; esac; done)
+for tn in $tasks; do t=${tn%%:*}; case $t in squid_experts*) s=${t#squid_experts}
+  bring_back_tar "$t" squid_triangle$s squid_circle$s squid_half_circle$s squid_gap$s;; esac; done
 [ "${SAVE_CACHE:-1}" = 1 ] && save_kernel_cache  # SAVE_CACHE=0 when a later step of the call needs the file slot
 ls -la "$OUT"

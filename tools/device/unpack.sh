@@ -4,6 +4,13 @@
 # next call can carry `logs` and resume on a fresh machine. Usage: bash tools/device/unpack.sh FILES_AT
 set -eu
 src=$1
+# a squid_experts process's checkpoints come in one tar (common.sh bring_back_tar): unpack them beside the rest
+if ls "$src"/*__models.tar > /dev/null 2>&1; then
+  work=$(mktemp -d)
+  cp "$src"/*__model_*.pt "$src"/*_runs.tgz "$work"/ 2>/dev/null || true
+  for t in "$src"/*__models.tar; do tar -C "$work" -xf "$t"; done
+  src=$work
+fi
 mkdir -p logs/device_logs
 for t in "$src"/*_runs.tgz; do  # run folders into logs/, the top-level train/distill/eval logs into logs/device_logs/
   # two tarballs of one call may hold one file at two moments: the newer copy wins (--keep-newer-files)
