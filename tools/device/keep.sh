@@ -12,18 +12,13 @@ set -euo pipefail
 src=$1
 msg=${2:-"lease: keep the checkpoints a device call brought back"}
 cd "$(git rev-parse --show-toplevel)"
-# a squid_experts process's checkpoints come in one tar (common.sh bring_back_tar): take them out first
-if ls "$src"/*__models.tar > /dev/null 2>&1; then
-  work=$(mktemp -d)
-  cp "$src"/* "$work"/
-  for t in "$work"/*__models.tar; do tar -C "$work" -xf "$t" && rm "$t"; done
-  src=$work
-fi
 bash tools/device/unpack.sh "$src"
 paths=()
-for f in "$src"/*__*__model_*.pt; do
-  [ -f "$f" ] || continue
-  b=$(basename "$f"); exp=${b%%__*}; rest=${b#*__}; run=${rest%%__*}; ck=${rest#*__}
+# the checkpoints unpack.sh put under logs/: files of their own, and those in a squid_experts process's tar
+names=$(cd "$src" && { ls -- *__*__model_*.pt 2>/dev/null || true
+  for t in *__models.tar; do [ -f "$t" ] && tar -tf "$t" | sed 's|^\./||' | grep '__model_[0-9]*\.pt$'; done; } || true)
+for b in $names; do
+  exp=${b%%__*}; rest=${b#*__}; run=${rest%%__*}; ck=${rest#*__}
   model="logs/$exp/$run/$ck"
   python3 -m squid.utils.release "$model"
   paths+=("$model")
