@@ -38,7 +38,7 @@ sleep 3
 RESUME=1 HARD_LIMIT=$limit bash tools/device/train.sh "$budget" > /tmp/campaign_train.txt 2>&1
 wait
 runs_tarball campaign
-# a call returns 64 MiB at most: the kernel cache (~14 MB, carried in anyway) goes first when the rest needs it
+# a call returns 64 MiB at most: the kernel cache (10-16 MB, carried in anyway) goes first when the rest needs it
 total=$(du -cb "$OUT"/* 2>/dev/null | tail -1 | cut -f1)
 if [ -f "$OUT/warp_cache.tgz" ] && [ "${total:-0}" -gt 62000000 ]; then
   echo "campaign: $total bytes to bring back; the kernel cache stays behind"; rm "$OUT/warp_cache.tgz"
