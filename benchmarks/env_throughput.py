@@ -91,19 +91,33 @@ def seconds_cell(s: float | None) -> str:
     return "-" if s is None else f"{s:.3f}"
 
 
-def bench(task: str, num_envs: int, device: str, steps: int, ppo_iterations: int, overrides=()) -> dict:
-    """Return throughput figures for one task and env count."""
+def split_overrides(overrides) -> tuple[list[str], list[str]]:
+    """Return (env overrides, train overrides without their ``train.`` prefix) of a benchmark's command line."""
+    return ([o for o in overrides if not o.startswith("train.")],
+            [o[len("train."):] for o in overrides if o.startswith("train.")])
+
+
+def task_cfgs(task: str, num_envs: int, device: str, overrides=()):
+    """Return the task's (env, train) configs for ``num_envs`` envs on ``device``, the overrides applied."""
     from squid.envs import task_registry
-    from squid.rl.config import ppo_runner_dict
-    from squid.rl.runner import SquidOnPolicyRunner
-    from squid.rl.training import make_env
     from squid.utils.config import apply_overrides
 
     env_cfg, train_cfg = task_registry.get_cfgs(task)
     env_cfg.env.num_envs = num_envs
     env_cfg.sim.device = device
-    apply_overrides(env_cfg, [o for o in overrides if not o.startswith("train.")], "env")
-    apply_overrides(train_cfg, [o[len("train."):] for o in overrides if o.startswith("train.")], "train")
+    env_over, train_over = split_overrides(overrides)
+    apply_overrides(env_cfg, env_over, "env")
+    apply_overrides(train_cfg, train_over, "train")
+    return env_cfg, train_cfg
+
+
+def bench(task: str, num_envs: int, device: str, steps: int, ppo_iterations: int, overrides=()) -> dict:
+    """Return throughput figures for one task and env count."""
+    from squid.rl.config import ppo_runner_dict
+    from squid.rl.runner import SquidOnPolicyRunner
+    from squid.rl.training import make_env
+
+    env_cfg, train_cfg = task_cfgs(task, num_envs, device, overrides)
     t0 = time.perf_counter()
     env, _, _ = make_env(task, env_cfg=env_cfg, train_cfg=train_cfg)
     build_s = time.perf_counter() - t0

@@ -28,20 +28,9 @@ import torch
 
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
-from benchmarks.env_throughput import gpu_memory_gib, memory_cell, sync  # noqa: E402
+from benchmarks.env_throughput import gpu_memory_gib, memory_cell, split_overrides, sync, task_cfgs  # noqa: E402
 
 CLASSES = ("circle", "triangle", "half_circle", "gap")
-
-
-def _cfgs(task: str, num_envs: int, device: str, overrides: list[str]):
-    from squid.envs import task_registry
-    from squid.utils.config import apply_overrides
-
-    env_cfg, train_cfg = task_registry.get_cfgs(task)
-    env_cfg.env.num_envs, env_cfg.sim.device = int(num_envs), device
-    apply_overrides(env_cfg, [o for o in overrides if not o.startswith("train.")], "env")
-    apply_overrides(train_cfg, [o[len("train."):] for o in overrides if o.startswith("train.")], "train")
-    return env_cfg, train_cfg
 
 
 def build_one(num_envs: int, device: str, overrides: list[str]):
@@ -52,12 +41,12 @@ def build_one(num_envs: int, device: str, overrides: list[str]):
     from squid.rl.multi_expert import MultiExpertRunner, class_configs
     from squid.utils.config import apply_overrides
 
-    env_cfg, _ = _cfgs("squid_experts", num_envs, device, overrides)
+    env_cfg, _ = task_cfgs("squid_experts", num_envs, device, overrides)
     classes = list(env_cfg.tunnel.tunnel_classes)
     runner_cfgs = {}
     for c in classes:  # each class's own PPO config, as train_experts gives it
         _, t_cfg = task_registry.get_cfgs(f"squid_{c}")
-        apply_overrides(t_cfg, [o[len("train."):] for o in overrides if o.startswith("train.")], "train")
+        apply_overrides(t_cfg, split_overrides(overrides)[1], "train")
         runner_cfgs[c] = ppo_runner_dict(t_cfg)
     env = TunnelRobot(env_cfg)
     runner = MultiExpertRunner(env, classes, runner_cfgs, {c: class_configs(env_cfg, c) for c in classes}, {},
@@ -71,7 +60,7 @@ def build_single(task: str, num_envs: int, device: str, overrides: list[str]):
     from squid.rl.runner import SquidOnPolicyRunner
     from squid.rl.training import make_env
 
-    env_cfg, train_cfg = _cfgs(task, num_envs, device, overrides)
+    env_cfg, train_cfg = task_cfgs(task, num_envs, device, overrides)
     env, _, _ = make_env(task, env_cfg=env_cfg, train_cfg=train_cfg)
     runner = SquidOnPolicyRunner(env, ppo_runner_dict(train_cfg), log_dir=None, device=str(env.device))
     return runner, env.num_envs * int(train_cfg.runner.num_steps_per_env)
@@ -127,7 +116,8 @@ def row_four(a) -> dict:
     return {"row": "four processes (squid_<class>)", "processes": 4, "envs": a.num_envs,
             "iteration_s": max((r["end"] - r["start"]) / r["iterations"] for r in results),
             "env_steps_per_s": rate, "window_s": end - start, "build_s": build,
-            "memory": max(r["memory"] or 0.0 for r in results) if a.device.startswith("cuda") else None}  # the card's, all four
+            # the driver's reading is the card's, all four workers together: the largest of the four, not a sum
+            "memory": max(r["memory"] or 0.0 for r in results) if a.device.startswith("cuda") else None}
 
 
 def main() -> None:

@@ -16,13 +16,20 @@ evaluate_bg() {
   timeout ${EVAL_TIMEOUT:-420} python3 squid/scripts/evaluate.py "$@" --device ${DEVICE:-cuda:0} --name "$n" \
     --out_root /tmp/results > "$SQUID_LOGS_DIR/eval_$log.log" 2>&1 &
 }
+# newest_checkpoint EXP: "<path> <exp>__<run>__model_<it>.pt" for the newest checkpoint of the experiment's newest
+# run (the name unpack.sh reads back), nothing when it has none
+newest_checkpoint() {
+  local run ck
+  run=$(latest_run "$1"); [ -n "$run" ] || return 0
+  ck=$(ls "$run"/model_*.pt 2>/dev/null | sort -V | tail -1); [ -n "$ck" ] || return 0
+  echo "$ck $1__$(basename "$run")__$(basename "$ck")"
+}
 # bring back: the newest checkpoint of each run (one file each) and one tarball of configs, events and logs
 bring_back() {
-  local tag=$1; shift
+  local tag=$1 ck name; shift
   for exp in "$@"; do
-    run=$(latest_run "$exp"); [ -n "$run" ] || continue
-    ck=$(ls "$run"/model_*.pt 2>/dev/null | sort -V | tail -1)
-    [ -n "$ck" ] && cp "$ck" "$OUT/${exp}__$(basename "$run")__$(basename "$ck")"
+    read -r ck name <<< "$(newest_checkpoint "$exp")"
+    [ -n "$ck" ] && cp "$ck" "$OUT/$name"
   done
   # RUNS_TARBALL=0: campaign.sh packs one tarball after all its processes end (each of these holds the whole
   # logs folder, so two per call only took a file slot of the 8 a call returns)
@@ -33,14 +40,13 @@ bring_back() {
 # released first (squid.utils.release: no optimizer state, 6.1 -> 2.1 MB, what keep.sh commits anyway; the warm
 # machine resumes from its own full copies): a squid_experts process's four checkpoints take one of the 8 files.
 bring_back_tar() {
-  local tag=$1; shift
+  local tag=$1 ck name; shift
   local dir=/tmp/back_$tag
   rm -rf "$dir" && mkdir -p "$dir"
   for exp in "$@"; do
-    run=$(latest_run "$exp"); [ -n "$run" ] || continue
-    ck=$(ls "$run"/model_*.pt 2>/dev/null | sort -V | tail -1); [ -n "$ck" ] || continue
-    f="$dir/${exp}__$(basename "$run")__$(basename "$ck")"
-    cp "$ck" "$f" && { python3 -m squid.utils.release "$f" > /dev/null 2>&1 || cp "$ck" "$f"; }
+    read -r ck name <<< "$(newest_checkpoint "$exp")"
+    [ -n "$ck" ] || continue
+    cp "$ck" "$dir/$name" && { python3 -m squid.utils.release "$dir/$name" > /dev/null 2>&1 || cp "$ck" "$dir/$name"; }
   done
   [ -z "$(ls -A "$dir")" ] || tar -C "$dir" -cf "$OUT/${tag}__models.tar" .
 }
