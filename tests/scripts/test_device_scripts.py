@@ -171,6 +171,15 @@ def test_campaign_distils_the_single_teacher_ablation_in_its_own_experiment(devi
     assert len([c for c in distills if "single_teacher" not in c]) == 1
 
 
+def test_campaign_lets_the_student_rest(device_tree):
+    """STUDENT_TRAIN=0: only the ablation distils; the experts' trainings still run."""
+    env = dict(TASKS="squid_half_circle:8192", ABLATION="single_teacher", STUDENT_TRAIN="0")
+    calls = _run(device_tree, "campaign.sh", "60", **env)
+    distills = [c for c in calls if "distill.py" in c]
+    assert len(distills) == 1 and "single_teacher" in distills[0]
+    assert any("train.py --task=squid_half_circle" in c for c in calls)
+
+
 def test_campaign_brings_back_one_runs_tarball_and_every_checkpoint(device_tree):
     """The student, the single-teacher ablation and one squid_experts_<ablation> process (4 checkpoints) fit the 8
     files a call returns: one tarball of the whole logs folder, packed after every process ended."""

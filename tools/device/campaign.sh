@@ -21,7 +21,11 @@ export TASKS=${TASKS:-"squid_circle:4096 squid_triangle:4096 squid_half_circle:2
 # and the curriculum tops of 2026-12-24 (the gap columns to 0.50 m, the circle to r 0.16 m: docs/DESIGN.md deviations 19, 11)
 tops='env.tunnel.max_difficulty={"circle":1.6,"triangle":1.65,"gap":2.0}'
 export DISTILL_FLAGS=${DISTILL_FLAGS:-"train.beta.schedule=error train.algorithm.num_mini_batches=8 env.tunnel.window_size=0 env.tunnel.num_cols=32 $tops"}
-RESUME=${STUDENT_RESUME:-1} EXPERTS=0 STUDENT=0 DISTILL_LIMIT=$limit bash tools/device/distill_eval.sh "$budget" > /tmp/campaign_distill.txt 2>&1 &
+# STUDENT_TRAIN=0: the student rests (it meets its targets, docs/RESULTS.md) and the card goes to Table IV's ablations
+: > /tmp/campaign_distill.txt
+if [ "${STUDENT_TRAIN:-1}" = 1 ]; then
+  RESUME=${STUDENT_RESUME:-1} EXPERTS=0 STUDENT=0 DISTILL_LIMIT=$limit bash tools/device/distill_eval.sh "$budget" > /tmp/campaign_distill.txt 2>&1 &
+fi
 # ABLATION=single_teacher: Table IV's single-teacher ablation distils beside the student, the circle expert labelling
 # every class (the paper's), in its own experiment so that the student's latest_run never picks it; each leg resumes
 # its newest run (the first starts fresh). Brings back its checkpoint: TASKS may then bring back 4 files (a
