@@ -92,7 +92,7 @@ class MultiExpertRunner:
             if not state:
                 continue
             pick = torch.arange(view.num_envs) % len(state["levels"])  # another env count: env i takes i mod n
-            levels[view.idx.cpu()] = state["levels"][pick]
+            levels[view.idx.cpu()] = torch.as_tensor(state["levels"]).cpu()[pick]
             restored = True
         if restored:  # the env's own restore: rows only, clamped to the grid, each env on its own column
             self.env.set_state({"levels": levels, "cols": cols})

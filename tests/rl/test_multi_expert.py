@@ -105,3 +105,22 @@ def test_train_py_squid_experts_writes_and_resumes_one_run_per_class(tmp_path):
         cfg = json.load(open(tmp_path / f"squid_{c}" / second / "config.json"))
         assert cfg["task"] == f"squid_{c}" and cfg["env_cfg"]["tunnel"]["tunnel_classes"] == [c]
         assert cfg["train_cfg"]["runner"]["resumed_from"].endswith(f"{first}/model_0.pt")
+
+
+@pytest.mark.skipif(not torch.cuda.is_available(), reason="needs a CUDA device")
+def test_cuda_a_checkpoint_loaded_onto_the_card_restores_the_courses(shared, tmp_path):
+    """On a card rsl-rl loads a checkpoint's curriculum state onto the GPU while the restore gathers the rows on the
+    host (2026-12-24: every squid_experts resume on the H200 stopped here with a cuda:0 / cpu device mismatch)."""
+    env = shared[0]
+    runner = _runner(shared, tmp_path)
+    runner.learn(1)
+    levels = env.levels.clone()
+    env.assign_courses(torch.zeros_like(levels), env.cols.clone())
+    fresh = _runner(shared)
+    for c, view in fresh.views.items():  # what MultiExpertRunner.load hands each view after a load on cuda:0
+        saved = torch.load(tmp_path / c / "model_0.pt", weights_only=True, map_location="cuda:0")
+        view.set_state(saved["infos"]["env_state"])
+    for r in fresh.learners.values():
+        r.load = lambda path: None  # the learners' own loads are tested above; this checks the course restore
+    fresh.load({c: str(tmp_path / c / "model_0.pt") for c in CLASSES})
+    torch.testing.assert_close(env.levels, levels)
