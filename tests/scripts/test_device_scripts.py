@@ -171,6 +171,25 @@ def test_campaign_distils_the_single_teacher_ablation_in_its_own_experiment(devi
     assert len([c for c in distills if "single_teacher" not in c]) == 1
 
 
+def test_campaign_distils_an_expert_ablations_student_from_that_ablations_experts(device_tree):
+    """ABLATION=no_procedural_generation: the student of the squid_<class>_no_procedural_generation experts, in its
+    own experiment, on the fixed courses, beside the single-teacher ablation (ABLATION is a list)."""
+    for c in CLASSES:
+        _add_run(device_tree, f"squid_{c}_no_procedural_generation")
+    env = dict(TASKS="squid_half_circle:8192", ABLATION="single_teacher no_procedural_generation", STUDENT_TRAIN="0")
+    distills = [c for c in _run(device_tree, "campaign.sh", "60", **env) if "distill.py" in c]
+    assert len(distills) == 2
+    npg = next(c for c in distills if "teacher_ablation" in c)
+    teachers = npg.split("--teachers ")[1].split(" --")[0].split()
+    assert sorted(os.path.basename(os.path.dirname(t)) for t in teachers) == sorted(
+        f"squid_{c}_no_procedural_generation" for c in CLASSES)
+    assert "train.runner.experiment_name=squid_student_no_procedural_generation" in npg and "--resume" not in npg
+    # the fixed courses come after the student's recipe (num_cols=32), so they win
+    assert npg.index("env.tunnel.num_cols=4 ") > npg.index("env.tunnel.num_cols=32")
+    single = next(c for c in distills if "single_teacher=circle" in c)
+    assert all("_no_procedural_generation" not in t for t in single.split("--teachers ")[1].split(" --")[0].split())
+
+
 def test_campaign_lets_the_student_rest(device_tree):
     """STUDENT_TRAIN=0: only the ablation distils; the experts' trainings still run."""
     env = dict(TASKS="squid_half_circle:8192", ABLATION="single_teacher", STUDENT_TRAIN="0")

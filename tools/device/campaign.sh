@@ -26,18 +26,24 @@ export DISTILL_FLAGS=${DISTILL_FLAGS:-"train.beta.schedule=error train.algorithm
 if [ "${STUDENT_TRAIN:-1}" = 1 ]; then
   RESUME=${STUDENT_RESUME:-1} EXPERTS=0 STUDENT=0 DISTILL_LIMIT=$limit bash tools/device/distill_eval.sh "$budget" > /tmp/campaign_distill.txt 2>&1 &
 fi
-# ABLATION=single_teacher: Table IV's single-teacher ablation distils beside the student, the circle expert labelling
-# every class (the paper's), in its own experiment so that the student's latest_run never picks it; each leg resumes
-# its newest run (the first starts fresh). Brings back its checkpoint: TASKS may then bring back 4 files (a
-# squid_experts* process's four checkpoints come in one tar, common.sh bring_back_tar).
-if [ "${ABLATION:-}" = single_teacher ]; then
-  abl=squid_student_single_teacher
-  STUDENT_EXP=$abl RESUME=1 EXPERTS=0 STUDENT=0 DISTILL_LIMIT=$limit \
-    DISTILL_FLAGS="$DISTILL_FLAGS train.runner.experiment_name=$abl train.runner.single_teacher=circle" \
-    bash tools/device/distill_eval.sh "$budget" > /tmp/campaign_ablation.txt 2>&1 &
-elif [ -n "${ABLATION:-}" ]; then
-  echo "campaign: unknown ABLATION '$ABLATION' (allowed: single_teacher; the other two train experts: docs/GPU_RUNS.md)"
-fi
+# ABLATION (a list): Table IV's ablations distil beside the student, each in its own experiment so that the
+# student's latest_run never picks it; each leg resumes its newest run (the first starts fresh).
+# single_teacher: the circle expert labels every class (the paper's). no_procedural_generation / two_layer_map:
+# the student of that ablation's experts (squid_<class>_<ablation>, trained by TASKS=squid_experts_<ablation>:N),
+# with the switches of squid/eval/evaluate.py ABLATION_SWITCHES. Each brings back its checkpoint: TASKS may then
+# bring back the rest of the 8 files (a squid_experts* process's four checkpoints come in one tar).
+for abl in ${ABLATION:-}; do
+  case $abl in
+    single_teacher) extra="train.runner.single_teacher=circle"; suffix="";;
+    no_procedural_generation) extra="train.runner.teacher_ablation=$abl env.tunnel.num_cols=4 env.tunnel.seed=7"; suffix=_$abl;;
+    two_layer_map) extra="train.runner.teacher_ablation=$abl env.height_scan.ceiling_layer=True"; suffix=_$abl;;
+    *) echo "campaign: unknown ABLATION '$abl' (allowed: single_teacher no_procedural_generation two_layer_map)"; continue;;
+  esac
+  exp=squid_student_$abl
+  STUDENT_EXP=$exp TEACHER_SUFFIX=$suffix RESUME=1 EXPERTS=0 STUDENT=0 DISTILL_LIMIT=$limit \
+    DISTILL_FLAGS="$DISTILL_FLAGS train.runner.experiment_name=$exp $extra" \
+    bash tools/device/distill_eval.sh "$budget" > /tmp/campaign_ablation_$abl.txt 2>&1 &
+done
 sleep 3
 RESUME=1 HARD_LIMIT=$limit bash tools/device/train.sh "$budget" > /tmp/campaign_train.txt 2>&1
 wait
@@ -48,6 +54,6 @@ if [ -f "$OUT/warp_cache.tgz" ] && [ "${total:-0}" -gt 62000000 ]; then
   echo "campaign: $total bytes to bring back; the kernel cache stays behind"; rm "$OUT/warp_cache.tgz"
 fi
 cat /tmp/campaign_distill.txt
-[ "${ABLATION:-}" = single_teacher ] && cat /tmp/campaign_ablation.txt
+for abl in ${ABLATION:-}; do [ -f /tmp/campaign_ablation_$abl.txt ] && cat /tmp/campaign_ablation_$abl.txt; done
 cat /tmp/campaign_train.txt
 ls -la "$OUT"

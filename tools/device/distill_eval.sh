@@ -16,7 +16,9 @@ name=${NAME:-gpu_$(date +%Y-%m-%d)}
 classes="circle triangle half_circle gap"
 mkdir -p /tmp/results
 export EVAL_TIMEOUT=${EVAL_TIMEOUT:-3000}  # evaluate_bg's kill-after: these evaluations share the GPU with a distillation
-teachers="$(latest_run squid_circle) $(latest_run squid_triangle) $(latest_run squid_half_circle) $(latest_run squid_gap)"
+# TEACHER_SUFFIX=_<ablation>: Table IV's expert ablations distil from squid_<class>_<ablation> (campaign.sh ABLATION)
+ts=${TEACHER_SUFFIX:-}
+teachers="$(latest_run squid_circle$ts) $(latest_run squid_triangle$ts) $(latest_run squid_half_circle$ts) $(latest_run squid_gap$ts)"
 exp=${STUDENT_EXP:-squid_student}
 resume=""  # RESUME=1 continues the newest run of $exp (its teachers: --teachers below, the newest of each expert)
 [ "${RESUME:-0}" = 1 ] && [ -n "$(latest_run $exp)" ] && resume="--resume --load_run $(basename $(latest_run $exp))"
