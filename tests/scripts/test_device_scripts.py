@@ -313,3 +313,27 @@ def test_keep_commits_the_brought_back_checkpoints_while_the_index_is_slimmed(tm
     assert "docs/a.md" not in _git(repo, "ls-files")  # and is still staged, for slim_tree.sh off to undo
     saved = torch.load(repo / "logs" / "squid_student" / run / "model_5.pt", weights_only=True)
     assert "optimizer_state_dict" not in saved and saved["iter"] == 5
+
+
+def test_a_kernel_cache_past_16_mb_comes_back_in_parts_that_keep_joins(device_tree, tmp_path):
+    """save_kernel_cache splits a cache past a returned file's 16 MB; keep.sh joins the parts into the same tarball."""
+    cache = tmp_path / "warp_cache"
+    (cache / "mod_a").mkdir(parents=True)
+    (cache / "mod_a" / "a.cubin").write_bytes(os.urandom(17_000_000))  # random: gzip cannot shrink it
+    (cache / "mod_a" / "a.cu").write_text("// sources stay behind")
+    out = device_tree / "out"
+    script = "source tools/device/common.sh; save_kernel_cache"
+    e = dict(os.environ, PATH=f"{device_tree / 'bin'}:{os.environ['PATH']}", STUB_LOG=str(device_tree / "calls.txt"),
+             OUT=str(out), SQUID_LOGS_DIR=str(device_tree / "squid_logs"), WARP_CACHE=str(cache))
+    subprocess.run(["bash", "-c", script], cwd=device_tree, env=e, check=True, capture_output=True)
+    parts = sorted(f for f in os.listdir(out) if f.startswith("warp_cache"))
+    assert parts == ["warp_cache.tgz.part0", "warp_cache.tgz.part1"]
+    assert all(os.path.getsize(out / p) <= 16_000_000 for p in parts)
+    repo = tmp_path / "repo"
+    shutil.copytree(os.path.join(ROOT, "tools", "device"), repo / "tools" / "device")
+    _git(tmp_path, "init", "-q", str(repo))
+    subprocess.run(["bash", "tools/device/keep.sh", str(out)], cwd=repo, check=True, capture_output=True)
+    with tarfile.open(repo / ".device" / "warp_cache.tgz") as tar:
+        names = sorted(n for n in tar.getnames() if n.endswith((".cubin", ".cu")))
+        assert names == ["./mod_a/a.cubin"]
+        assert tar.extractfile("./mod_a/a.cubin").read() == (cache / "mod_a" / "a.cubin").read_bytes()

@@ -50,8 +50,8 @@ wait
 runs_tarball campaign
 # a call returns 64 MiB at most: the kernel cache (10-16 MB, carried in anyway) goes first when the rest needs it
 total=$(du -cb "$OUT"/* 2>/dev/null | tail -1 | cut -f1)
-if [ -f "$OUT/warp_cache.tgz" ] && [ "${total:-0}" -gt 62000000 ]; then
-  echo "campaign: $total bytes to bring back; the kernel cache stays behind"; rm "$OUT/warp_cache.tgz"
+if ls "$OUT"/warp_cache.tgz* > /dev/null 2>&1 && [ "${total:-0}" -gt 62000000 ]; then
+  echo "campaign: $total bytes to bring back; the kernel cache stays behind"; rm "$OUT"/warp_cache.tgz*
 fi
 cat /tmp/campaign_distill.txt
 for abl in ${ABLATION:-}; do [ -f /tmp/campaign_ablation_$abl.txt ] && cat /tmp/campaign_ablation_$abl.txt; done

@@ -63,7 +63,7 @@ for d in logs/*/*/; do
 done
 # Warp's kernel cache: a cold machine spends ~2-3 min compiling Newton's, MuJoCo-Warp's and our CUDA kernels.
 # save_kernel_cache brings the CUDA artifacts back (.device/warp_cache.tgz here); carried in, it is restored once.
-WARP_CACHE=$(python3 -c "import warp as wp; wp.config.quiet=True; wp.init(); print(wp.config.kernel_cache_dir)" 2>/dev/null | tail -1)
+WARP_CACHE=${WARP_CACHE:-$(python3 -c "import warp as wp; wp.config.quiet=True; wp.init(); print(wp.config.kernel_cache_dir)" 2>/dev/null | tail -1)}
 if [ -f .device/warp_cache.tgz ] && [ -n "$WARP_CACHE" ] && [ ! -f /tmp/.warp_cache_restored ]; then
   mkdir -p "$WARP_CACHE" && tar -C "$WARP_CACHE" -xzf .device/warp_cache.tgz && touch /tmp/.warp_cache_restored \
     && echo "common: restored $(ls "$WARP_CACHE" | wc -l) cached Warp modules"
@@ -74,7 +74,13 @@ save_kernel_cache() {
   # the CUDA sources were 32 of the 84 MB, which put the cache past the 16 MB a returned file may have once the
   # CUDA-only modules (narrow phase, tile Cholesky: ~100 s to compile per process) joined it (2026-12-24)
   tar -C "$WARP_CACHE" -czf "$OUT/warp_cache.tgz" --exclude='*.o' --exclude='*.cpp' --exclude='*.cu' . 2>/dev/null
-  if [ "$(stat -c %s "$OUT/warp_cache.tgz")" -gt 16000000 ]; then echo "common: kernel cache over 16 MB, not brought back"; rm "$OUT/warp_cache.tgz"; fi
+  # past the 16 MB a returned file may have (2026-12-24, with the CUDA-only modules), it comes back in parts of 15 MB
+  # (warp_cache.tgz.part0, ...), which keep.sh joins; too big to carry beside a site part, it rides a staging call
+  # of its own: a carried ignored file stays on the warm machine for the later calls (docs/GPU_RUNS.md)
+  if [ "$(stat -c %s "$OUT/warp_cache.tgz")" -gt 16000000 ]; then
+    split -b 15000000 -d -a 1 "$OUT/warp_cache.tgz" "$OUT/warp_cache.tgz.part" && rm "$OUT/warp_cache.tgz"
+    echo "common: kernel cache over 16 MB, brought back in $(ls "$OUT"/warp_cache.tgz.part* | wc -l) parts"
+  fi
 }
 # One env_throughput row per "task override" pair, same card and call, appended to a table file:
 #   bench_rows FILE EXTRA_GREP "task1 key=value" "task2 key=value" ...   (ENVS, ROW_TIMEOUT, DEVICE, PPO_ITERATIONS: timed PPO iterations per row, 3: one was too noisy to compare rows, docs/PERFORMANCE.md)
