@@ -64,8 +64,11 @@ done
 # Warp's kernel cache: a cold machine spends ~2-3 min compiling Newton's, MuJoCo-Warp's and our CUDA kernels.
 # save_kernel_cache brings the CUDA artifacts back (.device/warp_cache.tgz here); carried in, it is restored once.
 WARP_CACHE=${WARP_CACHE:-$(python3 -c "import warp as wp; wp.config.quiet=True; wp.init(); print(wp.config.kernel_cache_dir)" 2>/dev/null | tail -1)}
-if [ -f .device/warp_cache.tgz ] && [ -n "$WARP_CACHE" ] && [ ! -f /tmp/.warp_cache_restored ]; then
-  mkdir -p "$WARP_CACHE" && tar -C "$WARP_CACHE" -xzf .device/warp_cache.tgz && touch /tmp/.warp_cache_restored \
+# (a cache too big to ride beside a site part comes in a staging call of its own, which copies it to /tmp/stage:
+#  `mkdir -p /tmp/stage && cp .device/warp_cache.tgz /tmp/stage/ && SQUID_PARTS=4 bash .device/stage.sh`)
+carried_cache=.device/warp_cache.tgz; [ -f $carried_cache ] || carried_cache=/tmp/stage/warp_cache.tgz
+if [ -f $carried_cache ] && [ -n "$WARP_CACHE" ] && [ ! -f /tmp/.warp_cache_restored ]; then
+  mkdir -p "$WARP_CACHE" && tar -C "$WARP_CACHE" -xzf $carried_cache && touch /tmp/.warp_cache_restored \
     && echo "common: restored $(ls "$WARP_CACHE" | wc -l) cached Warp modules"
 fi
 save_kernel_cache() {
@@ -76,7 +79,7 @@ save_kernel_cache() {
   tar -C "$WARP_CACHE" -czf "$OUT/warp_cache.tgz" --exclude='*.o' --exclude='*.cpp' --exclude='*.cu' . 2>/dev/null
   # past the 16 MB a returned file may have (2026-12-24, with the CUDA-only modules), it comes back in parts of 15 MB
   # (warp_cache.tgz.part0, ...), which keep.sh joins; too big to carry beside a site part, it rides a staging call
-  # of its own: a carried ignored file stays on the warm machine for the later calls (docs/GPU_RUNS.md)
+  # of its own that copies it to /tmp/stage (above; docs/GPU_RUNS.md)
   if [ "$(stat -c %s "$OUT/warp_cache.tgz")" -gt 16000000 ]; then
     split -b 15000000 -d -a 1 "$OUT/warp_cache.tgz" "$OUT/warp_cache.tgz.part" && rm "$OUT/warp_cache.tgz"
     echo "common: kernel cache over 16 MB, brought back in $(ls "$OUT"/warp_cache.tgz.part* | wc -l) parts"
