@@ -337,3 +337,15 @@ def test_a_kernel_cache_past_16_mb_comes_back_in_parts_that_keep_joins(device_tr
         names = sorted(n for n in tar.getnames() if n.endswith((".cubin", ".cu")))
         assert names == ["./mod_a/a.cubin"]
         assert tar.extractfile("./mod_a/a.cubin").read() == (cache / "mod_a" / "a.cubin").read_bytes()
+
+
+def test_campaign_leaves_the_kernel_cache_behind_past_eight_files(device_tree):
+    """A call returns 8 files at most: the kernel cache's parts go first (it is carried in anyway)."""
+    out = device_tree / "out"
+    for i in range(7):
+        (out / f"squid_x{i}__2026-12-24_10-00-00__model_1.pt").write_text("")
+    for p in ("warp_cache.tgz.part0", "warp_cache.tgz.part1"):
+        (out / p).write_text("")
+    _run(device_tree, "campaign.sh", "60", TASKS="squid_half_circle:8192", STUDENT_TRAIN="0")
+    back = os.listdir(out)
+    assert not [f for f in back if f.startswith("warp_cache")] and "campaign_runs.tgz" in back

@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # One campaign leg in one device call: the four experts (train.sh, TASKS) and the student's distillation
 # (distill_eval.sh, EXPERTS=0 STUDENT=0) side by side on one GPU for BUDGET s, each resumed from its newest run.
-# Brings back the trainings' checkpoints, the student's (and the single-teacher ablation's), one tarball of every
+# Brings back the trainings' checkpoints, the student's (and the ablations' students', ABLATION), one tarball of every
 # run's configs, events and logs, packed after all processes end, and the Warp kernel cache (8 files at most: a
 # call returns no more). Usage: bash tools/device/campaign.sh BUDGET   (HARD_LIMIT: kill-after, default BUDGET + 200 s)
 set -u
@@ -52,6 +52,10 @@ runs_tarball campaign
 total=$(du -cb "$OUT"/* 2>/dev/null | tail -1 | cut -f1)
 if ls "$OUT"/warp_cache.tgz* > /dev/null 2>&1 && [ "${total:-0}" -gt 62000000 ]; then
   echo "campaign: $total bytes to bring back; the kernel cache stays behind"; rm "$OUT"/warp_cache.tgz*
+fi
+# and 8 files at most (the cache may come in two parts beside three ablations' checkpoints)
+if [ "$(ls "$OUT" | wc -l)" -gt 8 ] && ls "$OUT"/warp_cache.tgz* > /dev/null 2>&1; then
+  echo "campaign: $(ls "$OUT" | wc -l) files to bring back; the kernel cache stays behind"; rm "$OUT"/warp_cache.tgz*
 fi
 cat /tmp/campaign_distill.txt
 for abl in ${ABLATION:-}; do [ -f /tmp/campaign_ablation_$abl.txt ] && cat /tmp/campaign_ablation_$abl.txt; done
