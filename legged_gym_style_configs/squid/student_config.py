@@ -86,7 +86,7 @@ class SquidStudentCfg(BaseConfig):
 
     class runner:
         num_steps_per_env = 24  # [steps] rollout per iteration
-        max_iterations = 1000
+        max_iterations = 1021  # the committed student's env-steps at 4096 envs (tunnel_config.COMMITTED_ITERATIONS)
         save_interval = 50
         experiment_name = "squid_student"
         run_name = ""
