@@ -230,18 +230,20 @@ class TunnelRobotCfgPPO(Go2FlatCfgPPO):
 # Each task's default iterations: the committed policy's env-steps (`python -m squid.runs.lineage <run>`, summed over
 # its committed legs) at the task's default 4096 envs x 24 steps, rounded up, so that the README's main job trains
 # for the budget the committed chains had (docs/TRAINING.md, "Reproducing the committed policies"; checked against
-# the committed runs by tests/runs/test_default_budgets.py). Tasks without a committed policy keep 3000.
+# the committed runs by tests/runs/test_default_budgets.py). Table IV's ablation experts take their full expert's
+# budget (ppo_cfg budget_of: the same budget, as Table IV compares); tasks without a committed policy keep 3000.
 COMMITTED_ITERATIONS = {"squid_triangle": 1282, "squid_circle": 358, "squid_half_circle": 793, "squid_gap": 609,
                         "squid_vrl": 774}
 
 
-def ppo_cfg(experiment: str) -> type:
-    """Return a PPO config class whose runner writes to ``logs/<experiment>``."""
+def ppo_cfg(experiment: str, budget_of: str = "") -> type:
+    """Return a PPO config class whose runner writes to ``logs/<experiment>``, with the default iterations of
+    ``budget_of`` (default: the experiment itself; Table IV's ablation experts take their full expert's budget)."""
 
     class Cfg(TunnelRobotCfgPPO):
         class runner(TunnelRobotCfgPPO.runner):
             experiment_name = experiment
-            max_iterations = COMMITTED_ITERATIONS.get(experiment, TunnelRobotCfgPPO.runner.max_iterations)
+            max_iterations = COMMITTED_ITERATIONS.get(budget_of or experiment, TunnelRobotCfgPPO.runner.max_iterations)
 
     Cfg.__name__ = f"PPO_{experiment}"
     return Cfg

@@ -34,7 +34,7 @@ for _ablation, _switch in _tc.EXPERT_ABLATIONS.items():
     for _name, _cfg in (("triangle", _tc.TriangleCfg), ("circle", _tc.CircleCfg), ("half_circle", _tc.HalfCircleCfg),
                         ("gap", _tc.GapCfg), ("experts", _tc.ExpertsCfg)):
         _task = f"squid_{_name}_{_ablation}"
-        task_registry.register(_task, _TUNNEL_ENV, _switch(_cfg), _tc.ppo_cfg(_task))
+        task_registry.register(_task, _TUNNEL_ENV, _switch(_cfg), _tc.ppo_cfg(_task, budget_of=f"squid_{_name}"))
 # V-RL baseline: one PPO agent on all four classes with the teacher observation space
 task_registry.register("squid_vrl", _TUNNEL_ENV, _tc.MixedCfg, _tc.ppo_cfg("squid_vrl"))
 task_registry.register("go2_posture", _lazy_env("squid.envs.posture.posture_robot", "PostureRobot"), *__import__("legged_gym_style_configs.go2.go2_posture_config", fromlist=["TASK"]).TASK)
