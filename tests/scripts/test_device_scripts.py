@@ -349,3 +349,29 @@ def test_campaign_leaves_the_kernel_cache_behind_past_eight_files(device_tree):
     _run(device_tree, "campaign.sh", "60", TASKS="squid_half_circle:8192", STUDENT_TRAIN="0")
     back = os.listdir(out)
     assert not [f for f in back if f.startswith("warp_cache")] and "campaign_runs.tgz" in back
+
+
+def test_slim_tree_takes_named_experiments_out_whole_and_puts_everything_back(tmp_path):
+    """slim_tree.sh on EXP: docs, every run's checkpoints but the newest of each experiment, and all of EXP's; off
+    restores the index; an unknown experiment is refused before anything leaves the index."""
+    repo = tmp_path / "repo"
+    shutil.copytree(os.path.join(ROOT, "tools", "device"), repo / "tools" / "device")
+    files = ["docs/a.md", "logs/e1/r1/model_1.pt", "logs/e1/r2/model_2.pt", "logs/e2/r1/model_3.pt"]
+    for f in files:
+        (repo / f).parent.mkdir(parents=True, exist_ok=True)
+        (repo / f).write_text(f)
+    _git(tmp_path, "init", "-q", str(repo))
+    for key, value in (("user.email", "t@t"), ("user.name", "t")):
+        _git(repo, "config", key, value)
+    _git(repo, "add", ".")
+    _git(repo, "commit", "-q", "-m", "base")
+    run = lambda *a: subprocess.run(["bash", "tools/device/slim_tree.sh", *a], cwd=repo, capture_output=True, text=True)
+    bad = run("on", "nope")
+    assert bad.returncode == 2 and "logs/nope" in bad.stderr
+    assert all(f in _git(repo, "ls-files") for f in files)
+    assert run("on", "e2").returncode == 0
+    tracked = _git(repo, "ls-files").split()
+    assert "logs/e1/r2/model_2.pt" in tracked
+    assert not {"docs/a.md", "logs/e1/r1/model_1.pt", "logs/e2/r1/model_3.pt"} & set(tracked)
+    assert run("off").returncode == 0
+    assert sorted(f for f in _git(repo, "ls-files").split() if not f.startswith("tools/")) == sorted(files)

@@ -4,6 +4,9 @@
 #   bash tools/device/slim_tree.sh on    take out of git's index (not off the disk) what no device call reads:
 #                                        docs/ and the checkpoints of every run but the newest of each experiment
 #                                        (common.sh seeds the GPU machine with the newest runs; resumes start there)
+#   bash tools/device/slim_tree.sh on EXP...   also every checkpoint of the named experiments (logs/EXP), newest
+#                                        included: those no leg of this lease reads (2026-12-24: go2_flat go2_posture
+#                                        squid_vrl squid_student while the student and the baselines rest)
 #   bash tools/device/slim_tree.sh off   put them back (git reset of those paths); the files never left the disk
 # While on, a pre-commit hook refuses every commit, so the removals cannot be committed by mistake.
 set -euo pipefail
@@ -23,6 +26,11 @@ case "${1:-}" in
       [ -n "$newest" ] || continue
       git ls-files "$exp" | grep '/model_[0-9]*\.pt$' | { grep -v "^$newest/" || true; } >> "$list"
     done
+    for exp in "${@:2}"; do
+      [ -d "logs/$exp" ] || { echo "slim_tree: no experiment logs/$exp (have: $(ls logs | tr '\n' ' '))" >&2; rm -f "$list"; exit 2; }
+      git ls-files "logs/$exp" | { grep '/model_[0-9]*\.pt$' || true; } >> "$list"
+    done
+    sort -u -o "$list" "$list"
     before=$(git ls-files -z | xargs -0 du -cb | tail -1 | cut -f1)
     xargs -a "$list" -d '\n' git rm -q --cached --
     printf '%s\n/docs/\n%s\n' "$mark_begin" "$mark_end" >> "$gitdir/info/exclude"
@@ -40,5 +48,5 @@ case "${1:-}" in
     git diff --cached --quiet || echo "slim_tree: note: the index still differs from HEAD (changes staged before 'on')"
     echo "slim_tree: off"
     ;;
-  *) echo "usage: bash tools/device/slim_tree.sh on|off (got '${1:-}')" >&2; exit 2 ;;
+  *) echo "usage: bash tools/device/slim_tree.sh on [EXPERIMENT...] | off (got '${1:-}')" >&2; exit 2 ;;
 esac
