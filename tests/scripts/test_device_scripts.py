@@ -56,12 +56,17 @@ def device_tree(tmp_path):
     return tmp_path
 
 
+def _device_env(tree, **env: str) -> dict:
+    """The environment a device script sees here: the stubs first on PATH, the tree's OUT and runs folder."""
+    return dict(os.environ, PATH=f"{tree / 'bin'}:{os.environ['PATH']}", STUB_LOG=str(tree / "calls.txt"),
+                OUT=str(tree / "out"), SQUID_LOGS_DIR=str(tree / "squid_logs"), **env)
+
+
 def _run(tree, script: str, *args: str, **env: str) -> list[str]:
     log = tree / "calls.txt"
     log.unlink(missing_ok=True)  # this call's launches only
-    e = dict(os.environ, PATH=f"{tree / 'bin'}:{os.environ['PATH']}", STUB_LOG=str(log), OUT=str(tree / "out"),
-             SQUID_LOGS_DIR=str(tree / "squid_logs"), **env)
-    subprocess.run(["bash", f"tools/device/{script}", *args], cwd=tree, env=e, check=True, capture_output=True)
+    subprocess.run(["bash", f"tools/device/{script}", *args], cwd=tree, env=_device_env(tree, **env), check=True,
+                   capture_output=True)
     # the timeout stub records each launch (its python3 records it again, without the duration)
     return [line for line in log.read_text().splitlines() if line.startswith("timeout ")
             and any(s in line for s in ("evaluate.py", "distill.py", "train.py"))]
@@ -270,20 +275,27 @@ def _git(repo, *args: str) -> str:
     return subprocess.run(["git", "-C", str(repo), *args], check=True, capture_output=True, text=True).stdout
 
 
-@pytest.mark.parametrize("in_tar", [False, True])  # a checkpoint file, or one inside bring_back_tar's tar
-def test_keep_commits_the_brought_back_checkpoints_while_the_index_is_slimmed(tmp_path, in_tar):
-    """keep.sh commits a call's checkpoint (released) and config, and nothing of slim_tree's staged removals."""
-    import torch
-
+def _git_repo(tmp_path, files: dict[str, str]):
+    """A repository holding tools/device and ``files`` (path: text), all committed."""
     repo = tmp_path / "repo"
     shutil.copytree(os.path.join(ROOT, "tools", "device"), repo / "tools" / "device")
-    (repo / "docs").mkdir()
-    (repo / "docs" / "a.md").write_text("kept\n")
+    for f, text in files.items():
+        (repo / f).parent.mkdir(parents=True, exist_ok=True)
+        (repo / f).write_text(text)
     _git(tmp_path, "init", "-q", str(repo))
     for key, value in (("user.email", "t@t"), ("user.name", "t")):
         _git(repo, "config", key, value)
     _git(repo, "add", ".")
     _git(repo, "commit", "-q", "-m", "base")
+    return repo
+
+
+@pytest.mark.parametrize("in_tar", [False, True])  # a checkpoint file, or one inside bring_back_tar's tar
+def test_keep_commits_the_brought_back_checkpoints_while_the_index_is_slimmed(tmp_path, in_tar):
+    """keep.sh commits a call's checkpoint (released) and config, and nothing of slim_tree's staged removals."""
+    import torch
+
+    repo = _git_repo(tmp_path, {"docs/a.md": "kept\n"})
     _git(repo, "rm", "-q", "--cached", "docs/a.md")  # as slim_tree.sh on leaves the index
     hooks = repo / ".git" / "hooks"
     hooks.mkdir(exist_ok=True)
@@ -323,15 +335,12 @@ def test_a_kernel_cache_past_16_mb_comes_back_in_parts_that_keep_joins(device_tr
     (cache / "mod_a" / "a.cu").write_text("// sources stay behind")
     out = device_tree / "out"
     script = "source tools/device/common.sh; save_kernel_cache"
-    e = dict(os.environ, PATH=f"{device_tree / 'bin'}:{os.environ['PATH']}", STUB_LOG=str(device_tree / "calls.txt"),
-             OUT=str(out), SQUID_LOGS_DIR=str(device_tree / "squid_logs"), WARP_CACHE=str(cache))
-    subprocess.run(["bash", "-c", script], cwd=device_tree, env=e, check=True, capture_output=True)
+    subprocess.run(["bash", "-c", script], cwd=device_tree, env=_device_env(device_tree, WARP_CACHE=str(cache)),
+                   check=True, capture_output=True)
     parts = sorted(f for f in os.listdir(out) if f.startswith("warp_cache"))
     assert parts == ["warp_cache.tgz.part0", "warp_cache.tgz.part1"]
     assert all(os.path.getsize(out / p) <= 16_000_000 for p in parts)
-    repo = tmp_path / "repo"
-    shutil.copytree(os.path.join(ROOT, "tools", "device"), repo / "tools" / "device")
-    _git(tmp_path, "init", "-q", str(repo))
+    repo = _git_repo(tmp_path, {})
     subprocess.run(["bash", "tools/device/keep.sh", str(out)], cwd=repo, check=True, capture_output=True)
     with tarfile.open(repo / ".device" / "warp_cache.tgz") as tar:
         names = sorted(n for n in tar.getnames() if n.endswith((".cubin", ".cu")))
@@ -354,17 +363,8 @@ def test_campaign_leaves_the_kernel_cache_behind_past_eight_files(device_tree):
 def test_slim_tree_takes_named_experiments_out_whole_and_puts_everything_back(tmp_path):
     """slim_tree.sh on EXP: docs, every run's checkpoints but the newest of each experiment, and all of EXP's; off
     restores the index; an unknown experiment is refused before anything leaves the index."""
-    repo = tmp_path / "repo"
-    shutil.copytree(os.path.join(ROOT, "tools", "device"), repo / "tools" / "device")
     files = ["docs/a.md", "logs/e1/r1/model_1.pt", "logs/e1/r2/model_2.pt", "logs/e2/r1/model_3.pt"]
-    for f in files:
-        (repo / f).parent.mkdir(parents=True, exist_ok=True)
-        (repo / f).write_text(f)
-    _git(tmp_path, "init", "-q", str(repo))
-    for key, value in (("user.email", "t@t"), ("user.name", "t")):
-        _git(repo, "config", key, value)
-    _git(repo, "add", ".")
-    _git(repo, "commit", "-q", "-m", "base")
+    repo = _git_repo(tmp_path, {f: f for f in files})
     run = lambda *a: subprocess.run(["bash", "tools/device/slim_tree.sh", *a], cwd=repo, capture_output=True, text=True)
     bad = run("on", "nope")
     assert bad.returncode == 2 and "logs/nope" in bad.stderr

@@ -48,14 +48,11 @@ sleep 3
 RESUME=1 HARD_LIMIT=$limit bash tools/device/train.sh "$budget" > /tmp/campaign_train.txt 2>&1
 wait
 runs_tarball campaign
-# a call returns 64 MiB at most: the kernel cache (10-16 MB, carried in anyway) goes first when the rest needs it
-total=$(du -cb "$OUT"/* 2>/dev/null | tail -1 | cut -f1)
-if ls "$OUT"/warp_cache.tgz* > /dev/null 2>&1 && [ "${total:-0}" -gt 62000000 ]; then
-  echo "campaign: $total bytes to bring back; the kernel cache stays behind"; rm "$OUT"/warp_cache.tgz*
-fi
-# and 8 files at most (the cache may come in two parts beside three ablations' checkpoints)
-if [ "$(ls "$OUT" | wc -l)" -gt 8 ] && ls "$OUT"/warp_cache.tgz* > /dev/null 2>&1; then
-  echo "campaign: $(ls "$OUT" | wc -l) files to bring back; the kernel cache stays behind"; rm "$OUT"/warp_cache.tgz*
+# a call returns 64 MiB and 8 files at most: the kernel cache (10-16 MB, perhaps in two parts; carried in anyway)
+# goes first when the rest needs the room or the file slots (three ablations' checkpoints beside it)
+total=$(du -cb "$OUT"/* 2>/dev/null | tail -1 | cut -f1); files=$(ls "$OUT" | wc -l)
+if ls "$OUT"/warp_cache.tgz* > /dev/null 2>&1 && { [ "${total:-0}" -gt 62000000 ] || [ "$files" -gt 8 ]; }; then
+  echo "campaign: $total bytes in $files files to bring back; the kernel cache stays behind"; rm "$OUT"/warp_cache.tgz*
 fi
 cat /tmp/campaign_distill.txt
 for abl in ${ABLATION:-}; do [ -f /tmp/campaign_ablation_$abl.txt ] && cat /tmp/campaign_ablation_$abl.txt; done

@@ -26,10 +26,9 @@ for b in $names; do
 done
 # a returned kernel cache holds what the carried one had plus the modules the device compiled: carry it next time
 # (in parts when it passed 16 MB: common.sh save_kernel_cache)
-if [ -f "$src/warp_cache.tgz" ]; then mkdir -p .device && cp "$src/warp_cache.tgz" .device/warp_cache.tgz \
-  && echo "keep: .device/warp_cache.tgz updated ($(stat -c %s .device/warp_cache.tgz) bytes)"
-elif [ -f "$src/warp_cache.tgz.part0" ]; then mkdir -p .device && cat $(ls "$src"/warp_cache.tgz.part* | sort -V) > .device/warp_cache.tgz \
-  && echo "keep: .device/warp_cache.tgz updated from its parts ($(stat -c %s .device/warp_cache.tgz) bytes)"; fi
+cache=$(ls "$src"/warp_cache.tgz "$src"/warp_cache.tgz.part* 2>/dev/null | sort -V || true)
+if [ -n "$cache" ]; then mkdir -p .device && cat $cache > .device/warp_cache.tgz \
+  && echo "keep: .device/warp_cache.tgz updated ($(stat -c %s .device/warp_cache.tgz) bytes)"; fi
 [ ${#paths[@]} -gt 0 ] || { echo "keep: no checkpoint in $src: nothing to commit"; exit 0; }
 git add -f -- "${paths[@]}"
 git commit -q --no-verify --only -m "$msg" -- "${paths[@]}"
